@@ -1,0 +1,1 @@
+"""The paper's DQN baselines (learned policies)."""

@@ -1,0 +1,1 @@
+"""World models shipped with prism-plan: memory-only, the centre-prior control, the GAN."""
