@@ -61,6 +61,7 @@ class EpisodeResult:
     plan_time_s: float = 0.0
     model_time_s: float = 0.0
     last_hypothesis: np.ndarray | None = None
+    last_memory: np.ndarray | None = None
 
     def steps_all(self, cap: int) -> int:
         """Steps as the paper's all-episode mean counts them (failures: the cap)."""
@@ -183,6 +184,7 @@ def run_episode(
         result.terminated = "step-cap"
     if nav.record_maps:
         result.last_hypothesis = combined
+        result.last_memory = memory.tiles.copy()
     return result
 
 
@@ -192,8 +194,10 @@ def _planned_move(planner: Planner, tiles: np.ndarray, pos: Cell, goal: Cell,
     result.planner_calls += 1
     t0 = time.perf_counter()
     reason = None
+    frozen = tiles.view()
+    frozen.flags.writeable = False  # planners are pure: a write raises and counts as a failure
     try:
-        answer = planner.plan(tiles.copy(), pos, goal, costs)
+        answer = planner.plan(frozen, pos, goal, costs)
     except Exception as exc:  # a broken plug-in must not end the run
         answer, reason = None, f"exception:{type(exc).__name__}"
     elapsed = time.perf_counter() - t0

@@ -65,3 +65,29 @@ class GANConfig:
     """Gaussian jitter SD added to logits at inference (paper: 0.05)."""
     checkpoint_every: int = 50
     """Epochs between resumable training checkpoints."""
+    dropout: float = 0.3
+    """Discriminator dropout after each hidden layer (paper: 30 %)."""
+    disc_hidden: tuple[int, ...] = (128, 64)
+    """Discriminator hidden sizes (paper: 500 -> 128 -> 64 -> 1)."""
+    goal_clamp: float = 1e4
+    """Logit magnitude of the hard goal clamp at inference (paper: "clamped", value unstated)."""
+    train_exploration: str = "random"
+    """Training-data walk: "random" (uniform valid neighbour; the paper's "random exploration")
+    or "fallback" (the seeded history-avoiding explorer). Not the paper's words: a reading."""
+    checkpoint_dir: str = ""
+    """Directory of seed-<k>.safetensors generator checkpoints; empty = the shipped ones."""
+
+    def __post_init__(self) -> None:
+        if self.train_exploration not in ("random", "fallback"):
+            raise ValueError(f"gan.train_exploration must be 'random' or 'fallback', "
+                             f"got {self.train_exploration!r}")
+        for name in ("epochs", "batch_size", "generator_updates", "discriminator_every",
+                     "initial_samples", "refresh_every", "noise_dim", "embed_dim", "decoder_dim",
+                     "checkpoint_every"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"gan.{name} must be >= 1, got {getattr(self, name)!r}")
+        if not 0 <= self.explore_steps_min <= self.explore_steps_max:
+            raise ValueError("gan.explore_steps_min must be >= 0 and <= gan.explore_steps_max, got "
+                             f"{self.explore_steps_min}..{self.explore_steps_max}")
+        if not 0.0 <= self.dropout < 1.0:
+            raise ValueError(f"gan.dropout must lie in [0, 1), got {self.dropout!r}")

@@ -1,0 +1,143 @@
+"""``prism-plan compare``: every world model x planner, plus the DQN baselines, on the paper's protocol."""
+
+from __future__ import annotations
+
+import json
+import os
+import shlex
+import sys
+import time
+from pathlib import Path
+
+import click
+from tqdm import tqdm
+
+from prism_plan import registry
+from prism_plan.config import PROFILES, load_config
+from prism_plan.errors import UserError, user_errors
+from prism_plan.harness import build_conditions, condition_parts, execute, pending_units
+from prism_plan.runs import RUN_INFO_NAME, atomic_write_text, environment_info, open_run, write_summary
+
+
+def _names(option: str, value: str | None, kind: str) -> list[str]:
+    if value is None:
+        return registry.names(kind)
+    names = [v.strip() for v in value.split(",") if v.strip()]
+    if not names:
+        raise UserError(f"{option} needs at least one name; known: {', '.join(registry.names(kind))}")
+    return names
+
+
+@click.command("compare")
+@click.option("--world-models", metavar="A,B", help="World models to compare (default: every registered one).")
+@click.option("--planners", metavar="X,Y", help="Planners to pair with every world model (default: every registered one).")
+@click.option("--policies", metavar="P,Q", help="Learned-policy baselines (default: every registered one).")
+@click.option("--no-dqn", is_flag=True, help="Skip the learned-policy (DQN) baselines.")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Run folder (default: runs/<profile>). Rerunning with the same folder resumes.")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Parallel worker processes (default: the number of CPUs).")
+@click.option("--seed", type=click.IntRange(min=0), default=None, help="Base seed (default: protocol.seed = 0).")
+@click.option("--profile", default="paper", show_default=True, metavar="|".join(PROFILES),
+              help="paper = the paper's protocol; quick = minutes; smoke = seconds.")
+@click.option("--config", "config_file", type=click.Path(path_type=Path), default=None,
+              help="TOML file overriding any configuration field.")
+@click.option("--report/--no-report", default=True, show_default=True, help="Write the HTML report at the end.")
+@user_errors
+def command(world_models: str | None, planners: str | None, policies: str | None, no_dqn: bool,
+            out: Path | None, workers: int | None, seed: int | None, profile: str,
+            config_file: Path | None, report: bool) -> None:
+    """Run the comparison and store every episode in OUT/results.sqlite.
+
+    Writes OUT/config.toml (resolved configuration), OUT/summary.json (mean and
+    SD across estimates, overall and per randomness level), OUT/run.json and
+    the report OUT/index.html.
+    """
+    overrides = {"protocol": {"seed": seed}} if seed is not None else None
+    config = load_config(profile, config_file, overrides)
+    wms = _names("--world-models", world_models, "worldmodel")
+    pls = _names("--planners", planners, "planner")
+    pols = [] if no_dqn else _names("--policies", policies, "policy")
+    conditions = build_conditions(wms, pls, pols)
+    out = out or Path("runs") / profile
+    workers = workers or os.cpu_count() or 1
+
+    # Build every plug-in once here, so a missing checkpoint or broken plug-in
+    # is reported before any work starts.
+    for condition in conditions:
+        for estimate in range(config.protocol.estimates):
+            condition_parts(condition, config, estimate)
+
+    store = open_run(out, config)
+    started = time.time()
+    try:
+        for c in conditions:
+            store.add_condition(c.id, c.world_model, c.decision, c.kind, c.world_model_estimate)
+        units = pending_units(store, conditions, config)
+        total = sum(len(u.episodes) for u in units)
+        done_before = sum(store.count(c.id) for c in conditions)
+        click.echo(f"{len(conditions)} conditions x {config.protocol.estimates} estimates x "
+                   f"{len(config.protocol.randomness_levels)} levels x {config.protocol.episodes_per_level} "
+                   f"episodes -> {out}  ({done_before} episodes already stored, {total} to run, "
+                   f"{workers} worker{'s' if workers > 1 else ''})", err=True)
+        per_condition: dict[str, float] = {}
+        with tqdm(total=total, unit="ep", desc="compare", dynamic_ncols=True, file=sys.stderr,
+                  disable=total == 0) as bar:
+            def on_rows(unit, rows):
+                store.write_episodes(rows)
+                per_condition[unit.condition.id] = per_condition.get(unit.condition.id, 0.0) + \
+                    sum(r["wall_time_s"] for r in rows)
+                bar.set_postfix_str(unit.condition.id, refresh=False)
+                bar.update(len(rows))
+
+            try:
+                execute(units, config, workers, on_rows)
+            except KeyboardInterrupt:
+                raise click.ClickException(
+                    f"interrupted; finished episodes are saved in {out}; rerun the same command to resume") from None
+        summary = write_summary(store, out, config)
+        info_path = out / RUN_INFO_NAME
+        previous = json.loads(info_path.read_text()) if info_path.is_file() else {}
+        wall = time.time() - started
+        previous_cond = previous.get("condition_worker_seconds", {})
+        for k, v in per_condition.items():
+            previous_cond[k] = previous_cond.get(k, 0.0) + v
+        info = {
+            "command": "prism-plan " + " ".join(shlex.quote(a) for a in sys.argv[1:]),
+            "profile": profile,
+            "started": previous.get("started", started),
+            "finished": time.time(),
+            "wall_time_s": previous.get("wall_time_s", 0.0) + wall,
+            "sessions": previous.get("sessions", 0) + 1,
+            "workers": workers,
+            "condition_worker_seconds": previous_cond,
+            "environment": environment_info(),
+        }
+        atomic_write_text(info_path, json.dumps(info, indent=2))
+    finally:
+        store.close()
+    _print_table(summary)
+    if report:
+        from prism_plan.reporting import write_report
+
+        path = write_report(out)
+        click.echo(f"report: {path}", err=True)
+
+
+def _print_table(summary: dict) -> None:
+    rows = summary["conditions"]
+    if not rows:
+        return
+    width = max(len(c) for c in rows)
+    click.echo(f"{'condition':<{width}}  {'success %':>16}  {'steps (all)':>16}  {'excess path':>14}")
+
+    def fmt(m: dict, digits: int = 2) -> str:
+        if m["mean"] is None:
+            return "-"
+        sd = "" if m["sd"] is None else f" ± {m['sd']:.{digits}f}"
+        return f"{m['mean']:.{digits}f}{sd}"
+
+    for cond, s in rows.items():
+        o = s["overall"]
+        click.echo(f"{cond:<{width}}  {fmt(o['success_rate']):>16}  {fmt(o['steps_all']):>16}  "
+                   f"{fmt(o['excess_path']):>14}")

@@ -1,0 +1,189 @@
+"""The comparison harness: conditions, units of work, and running them into the store.
+
+A unit of work is a pure function of (condition, estimate, level, episode
+indices, resolved configuration) -> episode rows; writing the rows is the
+caller's job.  The executor is a detail: in-process for one worker, a pool of
+processes otherwise, and the same seeds give the same rows either way.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from multiprocessing import get_context
+from typing import Any
+
+from prism_plan import registry
+from prism_plan.config import Config
+from prism_plan.interfaces import PluginContext, build_plugin
+from prism_plan.navigation import run_episode
+from prism_plan.seeds import agent_seed, rng, world_seed
+from prism_plan.store import ResultsStore
+from prism_plan.worlds import generate_world
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One compared method: a world model with a planner, or a learned policy."""
+
+    id: str
+    world_model: str
+    decision: str
+    kind: str  # "planner" | "policy"
+    #: A fixed world-model estimate (DQN+GAN holds GAN checkpoint 1); None = follow the estimate.
+    world_model_estimate: int | None = None
+
+
+def planner_condition(world_model: str, planner: str) -> Condition:
+    return Condition(f"{world_model}+{planner}", world_model, planner, "planner")
+
+
+def policy_condition(policy: str) -> Condition:
+    cls = registry.load("policy", policy)
+    world_model = getattr(cls, "world_model", "memory")
+    return Condition(policy, world_model, policy, "policy", getattr(cls, "world_model_estimate", None))
+
+
+def build_conditions(world_models: Sequence[str], planners: Sequence[str],
+                     policies: Sequence[str]) -> list[Condition]:
+    """Every world model x planner pairing, then the policies; names are checked."""
+    for name in world_models:
+        registry.resolve("worldmodel", name)
+    for name in planners:
+        registry.resolve("planner", name)
+    for name in policies:
+        registry.resolve("policy", name)
+    out = [planner_condition(w, p) for w in world_models for p in planners]
+    out += [policy_condition(p) for p in policies]
+    for c in out:
+        registry.resolve("worldmodel", c.world_model)
+    return out
+
+
+@dataclass(frozen=True)
+class WorkUnit:
+    condition: Condition
+    estimate: int
+    randomness: float
+    episodes: tuple[int, ...]
+
+
+# Plug-ins built in this process, by (kind, name, estimate); learned models load once.
+_BUILT: dict[tuple[str, str, int], Any] = {}
+
+
+def build(kind: str, name: str, config: Config, estimate: int) -> Any:
+    key = (kind, name, estimate)
+    if key not in _BUILT:
+        _BUILT[key] = build_plugin(registry.load(kind, name), PluginContext(config, estimate))
+    return _BUILT[key]
+
+
+def condition_parts(condition: Condition, config: Config, estimate: int) -> tuple[Any, Any]:
+    wm_estimate = estimate if condition.world_model_estimate is None else condition.world_model_estimate
+    world_model = build("worldmodel", condition.world_model, config, wm_estimate)
+    decision = build(condition.kind, condition.decision, config, estimate)
+    return world_model, decision
+
+
+def run_unit(unit: WorkUnit, config: Config) -> list[dict[str, Any]]:
+    """Run a unit of work and return its episode rows (pure: writes nothing)."""
+    world_model, decision = condition_parts(unit.condition, config, unit.estimate)
+    base = config.protocol.seed
+    cap = config.navigation.max_steps
+    rows = []
+    for episode in unit.episodes:
+        wseed = world_seed(base, unit.randomness, episode)
+        world = generate_world(config.world.size, unit.randomness, rng(wseed), config.world)
+        aseed = agent_seed(base, unit.condition.id, unit.estimate, unit.randomness, episode)
+        t0 = time.perf_counter()
+        result = run_episode(world, world_model, decision, aseed, navigation=config.navigation,
+                             sensors=config.sensors, costs=config.costs)
+        rows.append({
+            "condition": unit.condition.id, "estimate": unit.estimate,
+            "randomness": float(unit.randomness), "episode": episode,
+            "world_seed": wseed, "agent_seed": aseed,
+            "success": result.success, "steps": result.steps, "steps_all": result.steps_all(cap),
+            "shortest": result.shortest, "excess": result.excess,
+            "planned_steps": result.planned_steps, "fallback_steps": result.fallback_steps,
+            "policy_steps": result.policy_steps, "planner_calls": result.planner_calls,
+            "planner_failures": result.planner_failures, "failure_reasons": result.failure_reasons,
+            "resamples_adopted": result.resamples_adopted, "bumps": result.bumps,
+            "terminated": result.terminated, "plan_time_s": result.plan_time_s,
+            "model_time_s": result.model_time_s, "wall_time_s": time.perf_counter() - t0,
+            "path": [list(p) for p in result.path],
+        })
+    return rows
+
+
+def replay(config: Config, condition: Condition, estimate: int, randomness: float,
+           episode: int) -> tuple[Any, Any]:
+    """Re-run one stored episode from its seeds, keeping the final memory and hypothesis.
+
+    Returns ``(world, EpisodeResult)``; used by reports to draw episodes.
+    """
+    from dataclasses import replace
+
+    world_model, decision = condition_parts(condition, config, estimate)
+    base = config.protocol.seed
+    world = generate_world(config.world.size, randomness, rng(world_seed(base, randomness, episode)),
+                           config.world)
+    result = run_episode(world, world_model, decision,
+                         agent_seed(base, condition.id, estimate, randomness, episode),
+                         navigation=replace(config.navigation, record_maps=True),
+                         sensors=config.sensors, costs=config.costs)
+    return world, result
+
+
+def pending_units(store: ResultsStore, conditions: Sequence[Condition], config: Config) -> list[WorkUnit]:
+    """The units still to run: episodes already in the store are skipped (resume)."""
+    proto = config.protocol
+    units = []
+    for condition in conditions:
+        for estimate in range(proto.estimates):
+            for level in proto.randomness_levels:
+                done = store.done_episodes(condition.id, estimate, level)
+                todo = [e for e in range(proto.episodes_per_level) if e not in done]
+                for i in range(0, len(todo), proto.chunk_size):
+                    units.append(WorkUnit(condition, estimate, float(level), tuple(todo[i:i + proto.chunk_size])))
+    return units
+
+
+def _worker_init() -> None:
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    try:
+        import torch
+
+        torch.set_num_threads(1)
+    except ImportError:  # pragma: no cover - torch is a dependency
+        pass
+
+
+def execute(units: Sequence[WorkUnit], config: Config, workers: int,
+            on_rows: Callable[[WorkUnit, list[dict[str, Any]]], None]) -> None:
+    """Run units, in-process (workers == 1) or in a process pool; hand rows over as units finish."""
+    if workers <= 1 or len(units) <= 1:
+        for unit in units:
+            on_rows(unit, run_unit(unit, config))
+        return
+    # Largest units first keeps the pool busy to the end.
+    ordered = list(units)
+    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
+                             initializer=_worker_init) as pool:
+        queue: Iterator[WorkUnit] = iter(ordered)
+        running = {}
+        for unit in queue:
+            running[pool.submit(run_unit, unit, config)] = unit
+            if len(running) >= 2 * workers:
+                break
+        while running:
+            done, _ = wait(running, return_when=FIRST_COMPLETED)
+            for fut in done:
+                unit = running.pop(fut)
+                on_rows(unit, fut.result())
+                nxt = next(queue, None)
+                if nxt is not None:
+                    running[pool.submit(run_unit, nxt, config)] = nxt

@@ -1,0 +1,102 @@
+"""Run folders: the resolved configuration, the results database, summary.json, run.json."""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import sys
+import tempfile
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from prism_plan.config import Config, from_dict, to_dict, to_toml
+from prism_plan.metrics import summarise
+from prism_plan.store import DB_NAME, ResultsStore
+
+CONFIG_NAME = "config.toml"
+SUMMARY_NAME = "summary.json"
+RUN_INFO_NAME = "run.json"
+
+
+class RunFolderError(ValueError):
+    """A run folder is missing, or was made with another configuration."""
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write via a temporary file and rename, so a crash never leaves half a file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def open_run(out: Path, config: Config) -> ResultsStore:
+    """Create or reopen a run folder; refuse to mix configurations in one folder."""
+    out.mkdir(parents=True, exist_ok=True)
+    store = ResultsStore(out / DB_NAME)
+    stored = store.get_meta("config")
+    current = to_dict(config)
+    if stored is None:
+        store.set_meta("config", current)
+        atomic_write_text(out / CONFIG_NAME, to_toml(config))
+    elif stored != current:
+        changed = sorted(f"{s}.{k}" for s in current for k in current[s]
+                         if stored.get(s, {}).get(k) != current[s][k])
+        store.close()
+        raise RunFolderError(
+            f"run folder {str(out)!r} holds results of another configuration "
+            f"(differs in {', '.join(changed[:5])}{' ...' if len(changed) > 5 else ''}); "
+            "rerun with the same options to resume, or choose a new --out")
+    return store
+
+
+def require_run(run_dir: Path) -> tuple[ResultsStore, Config]:
+    """Open an existing run folder for reading."""
+    if not run_dir.is_dir():
+        raise RunFolderError(f"run folder {str(run_dir)!r} does not exist")
+    if not (run_dir / DB_NAME).is_file():
+        raise RunFolderError(f"{str(run_dir)!r} is not a run folder: it has no {DB_NAME}")
+    store = ResultsStore.open_existing(run_dir / DB_NAME)
+    stored = store.get_meta("config")
+    if stored is None:
+        store.close()
+        raise RunFolderError(f"{str(run_dir)!r} has a results database without a configuration")
+    return store, from_dict(stored)
+
+
+def write_summary(store: ResultsStore, run_dir: Path, config: Config) -> dict[str, Any]:
+    summary = {
+        "conditions": summarise(store.episodes(), config.navigation.max_steps),
+        "protocol": to_dict(config)["protocol"],
+        "max_steps": config.navigation.max_steps,
+        "condition_info": {c["condition"]: c for c in store.conditions()},
+    }
+    atomic_write_text(run_dir / SUMMARY_NAME, json.dumps(summary, indent=2, sort_keys=False))
+    return summary
+
+
+def environment_info() -> dict[str, Any]:
+    versions = {}
+    for dist in ("prism-plan", "numpy", "scipy", "torch", "ompl", "matplotlib", "jinja2", "safetensors"):
+        try:
+            versions[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            versions[dist] = None
+    return {
+        "python": sys.version.split()[0],
+        "platform": platform.platform(),
+        "machine": platform.machine(),
+        "processor": platform.processor() or platform.machine(),
+        "cpus": os.cpu_count(),
+        "versions": versions,
+    }
