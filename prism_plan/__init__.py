@@ -1,0 +1,20 @@
+"""prism-plan: a comparative toolkit for navigation under partial observability.
+
+The core simulator (tiles, worlds, sensing, memory, encoding, exploration,
+the navigation loop), the plug-in registry, the comparison harness and its
+results store.  Planners live in the ``planners`` package, world models in
+``worldmodels``; both register through entry points.
+"""
+
+from __future__ import annotations
+
+from prism_plan.interfaces import MapHypothesis, Planner, PluginContext, Policy, View, WorldModel
+from prism_plan.paths import InvalidPathError, Path, validate_path
+from prism_plan.worlds import World, generate_world
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "World", "generate_world", "Path", "validate_path", "InvalidPathError",
+    "Planner", "WorldModel", "Policy", "View", "MapHypothesis", "PluginContext", "__version__",
+]

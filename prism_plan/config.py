@@ -97,6 +97,7 @@ _RANGES: dict[tuple[str, str], tuple[float | None, float | None]] = {
     ("navigation", "history"): (0, None),
     ("navigation", "backtrack_resamples"): (0, None),
     ("navigation", "planner_time_limit_s"): (0.0, None),
+    ("protocol", "randomness_levels"): (0.0, 1.0),
     ("protocol", "episodes_per_level"): (1, None),
     ("protocol", "estimates"): (1, None),
     ("protocol", "seed"): (0, None),

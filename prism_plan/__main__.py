@@ -1,0 +1,3 @@
+from prism_plan.cli import main
+
+main(prog_name="prism-plan")

@@ -1,0 +1,13 @@
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from prism_plan.worlds import generate_world
+
+
+@pytest.fixture(scope="session")
+def worlds() -> list:
+    """A fixed sample of generated 10x10 worlds across the five paper levels."""
+    rng = np.random.default_rng(12345)
+    return [generate_world(10, level, rng) for level in (0.0, 0.25, 0.5, 0.75, 1.0) for _ in range(60)]

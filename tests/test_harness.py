@@ -1,0 +1,117 @@
+"""The compare harness end to end: determinism, worker counts, resume after SIGKILL."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+TIMING = {"wall_time_s", "plan_time_s", "model_time_s"}
+
+
+def compare(out: Path, *args: str, timeout: float = 240) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, "-m", "prism_plan", "compare", "--no-dqn", "--no-report", "--out", str(out), *args]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+
+
+def rows(out: Path) -> list[tuple]:
+    db = sqlite3.connect(out / "results.sqlite")
+    db.row_factory = sqlite3.Row
+    data = [tuple((k, r[k]) for k in r.keys() if k not in TIMING)
+            for r in db.execute("SELECT * FROM episodes ORDER BY condition, estimate, randomness, episode")]
+    db.close()
+    return data
+
+
+SMALL = ["--world-models", "memory,centre-prior", "--planners", "astar", "--profile", "smoke"]
+
+
+@pytest.fixture(scope="module")
+def reference_run(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("ref") / "run"
+    res = compare(out, *SMALL, "--workers", "1")
+    assert res.returncode == 0, res.stderr
+    return out
+
+
+def test_run_folder_has_database_config_and_summary(reference_run):
+    assert {p.name for p in reference_run.iterdir()} >= {"results.sqlite", "config.toml", "summary.json", "run.json"}
+    summary = json.loads((reference_run / "summary.json").read_text())
+    cond = summary["conditions"]["memory+astar"]
+    assert set(cond["by_randomness"]) == {"0.0", "0.25", "0.5", "0.75", "1.0"}
+    assert len(cond["estimates"]) == 2  # the smoke profile's estimates
+    for m in ("success_rate", "steps_all", "steps_success", "excess_path"):
+        assert set(cond["overall"][m]) >= {"mean", "sd"}
+    assert len(rows(reference_run)) == 2 * 2 * 5 * 4
+
+
+def test_two_worker_run_equals_one_worker_run(reference_run, tmp_path):
+    res = compare(tmp_path / "w2", *SMALL, "--workers", "2")
+    assert res.returncode == 0, res.stderr
+    assert rows(tmp_path / "w2") == rows(reference_run)
+
+
+def test_conditions_run_alone_give_the_same_episodes(reference_run, tmp_path):
+    res = compare(tmp_path / "alone", "--world-models", "memory", "--planners", "astar", "--profile", "smoke")
+    assert res.returncode == 0, res.stderr
+    mine = rows(tmp_path / "alone")
+    assert mine == [r for r in rows(reference_run) if dict(r)["condition"] == "memory+astar"]
+
+
+def test_rerun_of_a_finished_folder_adds_nothing(reference_run):
+    before = rows(reference_run)
+    res = compare(reference_run, *SMALL, "--workers", "1")
+    assert res.returncode == 0, res.stderr
+    assert rows(reference_run) == before
+
+
+def test_resume_after_sigkill_equals_an_uninterrupted_run(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[protocol]\nepisodes_per_level = 60\nestimates = 3\nchunk_size = 3\n")
+    args = ["--world-models", "memory,centre-prior", "--planners", "astar", "--config", str(cfg), "--workers", "1"]
+    full = tmp_path / "full"
+    assert compare(full, *args).returncode == 0
+    total = len(rows(full))
+
+    killed = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "prism_plan", "compare", "--no-dqn", "--no-report", "--out", str(killed), *args]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    db_path = killed / "results.sqlite"
+    deadline = time.time() + 120
+    stored = 0
+    while time.time() < deadline and proc.poll() is None:
+        if db_path.exists():
+            try:
+                db = sqlite3.connect(db_path, timeout=1)
+                stored = db.execute("SELECT COUNT(*) FROM episodes").fetchone()[0]
+                db.close()
+            except sqlite3.Error:
+                stored = 0
+            if stored >= total // 4:
+                break
+        time.sleep(0.02)
+    if proc.poll() is not None:
+        pytest.fail("the run finished before it could be killed; make it longer")
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    partial = len(rows(killed))
+    assert 0 < partial < total
+    res = compare(killed, *args)
+    assert res.returncode == 0, res.stderr
+    assert rows(killed) == rows(full)
+    s_full = json.loads((full / "summary.json").read_text())["conditions"]
+    s_killed = json.loads((killed / "summary.json").read_text())["conditions"]
+    for cond in s_full:
+        assert s_full[cond]["overall"] == s_killed[cond]["overall"]
+
+
+def test_a_different_configuration_is_refused_in_the_same_folder(reference_run):
+    res = compare(reference_run, *SMALL, "--seed", "7")
+    assert res.returncode == 2 and "another configuration" in res.stderr and "protocol.seed" in res.stderr

@@ -1,0 +1,98 @@
+"""Plug-in discovery through real entry points of throwaway installed distributions."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from plugin_dist import make_plugin_dist
+
+PLANNER_CODE = """
+from planners.astar import AStarPlanner
+
+IMPORTED = True
+
+class GreedyPlanner(AStarPlanner):
+    '''A third-party planner: A* with an inflated heuristic (not optimal).'''
+    heuristic_weight = 3.0
+
+class NoGoalModel:
+    '''A third-party world model: unknown cells become walls.'''
+    stochastic = False
+    def predict(self, view, rng):
+        import numpy as np
+        from prism_plan.interfaces import MapHypothesis
+        return MapHypothesis(tiles=np.where(view.memory < 0, 1, view.memory))
+"""
+
+
+def run(args: list[str], extra_path: Path, cwd: Path) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(extra_path), os.environ.get("PYTHONPATH", "")]))
+    return subprocess.run([sys.executable, "-m", "prism_plan", *args], capture_output=True, text=True,
+                          timeout=180, env=env, cwd=cwd)
+
+
+@pytest.fixture()
+def plugin(tmp_path) -> Path:
+    return make_plugin_dist(tmp_path / "site", "my-planners", "my_planners", PLANNER_CODE, {
+        "prism_plan.planners": {"greedy": "my_planners:GreedyPlanner"},
+        "prism_plan.worldmodels": {"walls": "my_planners:NoGoalModel"},
+    })
+
+
+def test_third_party_plugins_are_listed_with_their_distribution(plugin, tmp_path):
+    res = run(["list"], plugin, tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert "greedy  my_planners:GreedyPlanner  (my-planners)" in res.stdout
+    assert "walls" in res.stdout and "astar" in res.stdout
+
+
+def test_third_party_plugins_run_through_compare(plugin, tmp_path):
+    out = tmp_path / "run"
+    res = run(["compare", "--world-models", "memory,walls", "--planners", "astar,greedy", "--no-dqn",
+               "--profile", "smoke", "--no-report", "--out", str(out), "--workers", "1"], plugin, tmp_path)
+    assert res.returncode == 0, res.stderr
+    conditions = json.loads((out / "summary.json").read_text())["conditions"]
+    assert set(conditions) == {"memory+astar", "memory+greedy", "walls+astar", "walls+greedy"}
+    for cond in conditions.values():
+        assert cond["diagnostics"]["episodes"] == 2 * 5 * 4
+        assert cond["diagnostics"]["planner_failures"] == 0  # their paths all validated
+
+
+def test_a_duplicate_name_is_an_error_naming_both_distributions(tmp_path):
+    site = make_plugin_dist(tmp_path / "site", "dup-one", "dup_one", PLANNER_CODE,
+                            {"prism_plan.planners": {"astar": "dup_one:GreedyPlanner"}})
+    res = run(["compare", "--planners", "astar", "--world-models", "memory", "--no-dqn", "--profile", "smoke",
+               "--out", str(tmp_path / "r")], site, tmp_path)
+    assert res.returncode == 2
+    assert "registered twice" in res.stderr and "dup-one" in res.stderr and "prism-plan" in res.stderr
+
+
+def test_discovery_is_lazy_and_unknown_names_list_the_known(plugin, monkeypatch):
+    monkeypatch.syspath_prepend(str(plugin))
+    from prism_plan import registry
+
+    registry.clear_cache()
+    try:
+        assert "greedy" in registry.names("planner")
+        assert "my_planners" not in sys.modules  # discovery imports nothing
+        cls = registry.load("planner", "greedy")
+        assert cls.heuristic_weight == 3.0 and "my_planners" in sys.modules
+        with pytest.raises(registry.PluginError, match="unknown planner 'nope'; known: .*astar.*greedy"):
+            registry.resolve("planner", "nope")
+    finally:
+        sys.modules.pop("my_planners", None)
+        registry.clear_cache()
+
+
+def test_a_plugin_that_fails_to_import_says_which(tmp_path):
+    site = make_plugin_dist(tmp_path / "site", "broken", "broken_mod", "raise ImportError('missing dep')\n",
+                            {"prism_plan.planners": {"broken": "broken_mod:X"}})
+    res = run(["compare", "--planners", "broken", "--world-models", "memory", "--no-dqn", "--profile", "smoke",
+               "--out", str(tmp_path / "r")], site, tmp_path)
+    assert res.returncode == 2 and "planner 'broken'" in res.stderr and "missing dep" in res.stderr
