@@ -52,17 +52,29 @@ class WorldConfig:
     """Chance that each remaining wall is opened after carving."""
     open_slippery_prob: float = 0.1
     """Chance that an opened cell is slippery."""
+    deviations: str = "perpendicular-or-backward"
+    """Directions a deviation may take: "perpendicular-or-backward" (the paper's text) or "perpendicular"."""
+    goal_anywhere_at_full_randomness: bool = True
+    """At randomness 1.0 the goal may be anywhere (the paper's text); false keeps the offset rule there too."""
+
+    def __post_init__(self) -> None:
+        if self.deviations not in DEVIATION_MODES:
+            raise ValueError(f"world.deviations = {self.deviations!r}; accepted: {', '.join(DEVIATION_MODES)}")
 
 
-def goal_offset(size: int, randomness: float) -> int | None:
+DEVIATION_MODES = ("perpendicular-or-backward", "perpendicular")
+
+
+def goal_offset(size: int, randomness: float, anywhere_at_full: bool = True) -> int | None:
     """Half-width of the goal square around the centre; ``None`` means anywhere."""
-    if randomness >= 1.0:
+    if randomness >= 1.0 and anywhere_at_full:
         return None
     return int(randomness * (size // 2 - 1))
 
 
-def place_goal(size: int, randomness: float, rng: np.random.Generator) -> Cell:
-    offset = goal_offset(size, randomness)
+def place_goal(size: int, randomness: float, rng: np.random.Generator,
+               anywhere_at_full: bool = True) -> Cell:
+    offset = goal_offset(size, randomness, anywhere_at_full)
     if offset is None:
         return int(rng.integers(size)), int(rng.integers(size))
     centre = size // 2
@@ -90,7 +102,8 @@ def generate_world(size: int, randomness: float, rng: np.random.Generator,
     cfg = config or WorldConfig()
     size = int(size)
     tiles = np.full((size, size), WALL, dtype=np.int64)
-    goal = place_goal(size, randomness, rng)
+    goal = place_goal(size, randomness, rng, cfg.goal_anywhere_at_full_randomness)
+    perpendicular_only = cfg.deviations == "perpendicular"
     while True:
         start = (int(rng.integers(size)), int(rng.integers(size)))
         if start != goal:
@@ -110,7 +123,8 @@ def generate_world(size: int, randomness: float, rng: np.random.Generator,
         toward = _toward(pos, goal, rng)
         while True:
             if rng.random() < cfg.deviation_prob:
-                others = [d for d in _DIRECTIONS if d != toward]
+                others = [d for d in _DIRECTIONS if d != toward
+                          and not (perpendicular_only and d == (-toward[0], -toward[1]))]
                 move = others[int(rng.integers(len(others)))]
             else:
                 move = toward

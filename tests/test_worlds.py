@@ -66,3 +66,12 @@ def test_same_generator_state_gives_the_same_world():
 def test_bad_arguments_raise_value_error(size, level):
     with pytest.raises(ValueError):
         generate_world(size, level, np.random.default_rng(0))
+
+
+def test_alternative_readings_are_selectable_and_checked():
+    rng = np.random.default_rng(4)
+    cfg = WorldConfig(deviations="perpendicular", goal_anywhere_at_full_randomness=False)
+    goals = {generate_world(10, 1.0, rng, cfg).goal for _ in range(400)}
+    assert all(1 <= r <= 9 and 1 <= c <= 9 for r, c in goals)
+    with pytest.raises(ValueError, match="accepted: perpendicular-or-backward, perpendicular"):
+        WorldConfig(deviations="sideways")
