@@ -83,7 +83,9 @@ class WorldModel(Protocol):
 
     All randomness must come from ``rng``.  A stochastic model sets
     ``stochastic = True``; the navigation loop then redraws it (backtrack
-    resampling) when the agent revisits a cell.
+    resampling) when the agent revisits a cell.  The loop overlays the known
+    memory cells on every hypothesis; a model that stands for an agent without
+    memory sets ``overlay_source = "observation"`` to overlay the current view only.
     """
 
     def predict(self, view: View, rng: np.random.Generator) -> MapHypothesis: ...

@@ -126,6 +126,8 @@ def run_episode(
                            shortest=bfs_distance(world.tiles, world.start, world.goal))
     visits: list[Cell] = [pos]
     stochastic = bool(getattr(world_model, "stochastic", False))
+    # A memory-less ablation may declare that only the current view is evidence.
+    overlay_observation_only = getattr(world_model, "overlay_source", "memory") == "observation"
 
     while result.steps < nav.max_steps:
         obs = sense(world.tiles, pos, sensor_cfg, noise_rng)
@@ -133,12 +135,13 @@ def run_episode(
         view = View(memory=memory.tiles.copy(), observation=obs.tiles, visible=obs.visible,
                     lidar=obs.lidar, position=pos, visits=tuple(visits), step=result.steps)
         t0 = time.perf_counter()
+        evidence = obs.tiles if overlay_observation_only else memory.tiles
         hypothesis: MapHypothesis = world_model.predict(view, model_rng)
-        combined = overlay(hypothesis.tiles, memory.tiles)
+        combined = overlay(hypothesis.tiles, evidence)
         if stochastic and nav.backtrack_resamples and pos in visits[:-1]:
             goals = _goal_set(combined)
             for _ in range(nav.backtrack_resamples):
-                alternative = overlay(world_model.predict(view, model_rng).tiles, memory.tiles)
+                alternative = overlay(world_model.predict(view, model_rng).tiles, evidence)
                 if _goal_set(alternative) != goals:
                     combined = alternative
                     result.resamples_adopted += 1
