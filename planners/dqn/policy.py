@@ -1,0 +1,88 @@
+"""The paper's three learned-policy conditions as ``prism_plan.policies`` plug-ins.
+
+- ``dqn-no-memory``: the state is the current field of view (one-hot) plus the
+  position channel; trained as ``no-memory``.
+- ``dqn-memory``: the state is the memory (one-hot) plus the position channel;
+  trained as ``memory``.  Its world model is memory-only, so the overlaid map
+  it receives is the memory itself.
+- ``dqn-gan``: the memory-trained checkpoints fed the GAN's overlaid map, with
+  GAN checkpoint 1 held fixed (``world_model_estimate = 0``), as in the paper.
+
+Estimate ``e`` (0-based) loads checkpoint ``e + 1``.  Actions are greedy
+(argmax Q) in fp32.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from prism_plan.interfaces import PluginContext, View
+
+from planners.dqn.checkpoints import DEFAULT_DIR, checkpoint_path, load_checkpoint
+from planners.dqn.network import QNetwork, encode_state
+
+
+class DQNPolicy:
+    """A greedy policy over a trained Q-network."""
+
+    #: Which trained checkpoints this condition uses.
+    checkpoint_input = "memory"
+    #: The world model whose overlaid hypothesis ``act`` receives.
+    world_model = "memory"
+    #: A fixed world-model estimate, or None to follow the policy's estimate.
+    world_model_estimate: int | None = None
+    #: Whether the state is the current field of view instead of the overlaid map.
+    uses_observation = False
+
+    def __init__(self, net: QNetwork, meta: dict | None = None, cache_size: int = 4096) -> None:
+        self.net = net.eval()
+        self.meta = meta or {}
+        # A stuck greedy agent revisits identical states; their Q-values are cached (exact).
+        self._cache: OrderedDict[bytes, int] = OrderedDict()
+        self._cache_size = cache_size
+
+    @classmethod
+    def from_context(cls, ctx: PluginContext) -> DQNPolicy:
+        directory = Path(ctx.config.dqn.checkpoint_dir) if ctx.config.dqn.checkpoint_dir else DEFAULT_DIR
+        net, meta = load_checkpoint(checkpoint_path(directory, cls.checkpoint_input, ctx.estimate + 1))
+        return cls(net, meta)
+
+    def state_tiles(self, hypothesis: np.ndarray, view: View) -> np.ndarray:
+        return view.observation if self.uses_observation else hypothesis
+
+    def act(self, hypothesis: np.ndarray, view: View) -> int:
+        tiles = np.asarray(self.state_tiles(hypothesis, view), dtype=np.int8)
+        key = tiles.tobytes() + bytes(int(x) for x in view.position)
+        action = self._cache.get(key)
+        if action is None:
+            with torch.inference_mode():
+                action = int(self.net(encode_state(tiles, view.position)).argmax(dim=1)[0])
+            self._cache[key] = action
+            if len(self._cache) > self._cache_size:
+                self._cache.popitem(last=False)
+        return action
+
+
+class DQNNoMemoryPolicy(DQNPolicy):
+    """dqn-no-memory: current field of view + position (paper: DQN, no memory)."""
+
+    checkpoint_input = "no-memory"
+    uses_observation = True
+
+
+class DQNMemoryPolicy(DQNPolicy):
+    """dqn-memory: memory one-hot + position, 6 channels (paper: DQN with memory)."""
+
+    checkpoint_input = "memory"
+
+
+class DQNGANPolicy(DQNPolicy):
+    """dqn-gan: memory checkpoints on the GAN's overlaid map, GAN checkpoint 1 fixed (paper)."""
+
+    checkpoint_input = "memory"
+    world_model = "gan"
+    world_model_estimate = 0

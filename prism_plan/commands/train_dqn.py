@@ -1,0 +1,62 @@
+"""`prism-plan train dqn`: train the paper's DQN baseline checkpoints."""
+
+from __future__ import annotations
+
+import click
+import torch
+
+from prism_plan.config import load_config, PROFILES
+from prism_plan.errors import user_errors
+
+GROUP = "train"
+
+
+@click.command("dqn")
+@click.option("--input", "inputs", multiple=True, type=click.Choice(["memory", "no-memory"]),
+              default=("memory",), show_default=True,
+              help="State input; repeat (--input memory --input no-memory) to train both, interleaved.")
+@click.option("--seeds", default="1-5", show_default=True, help="Checkpoint numbers: '1-5', '1,3', '2'.")
+@click.option("--profile", type=click.Choice(sorted(PROFILES)), default="paper", show_default=True,
+              help="Configuration profile (paper = the paper's 2,000 episodes).")
+@click.option("--config", "config_path", type=click.Path(dir_okay=False), default=None,
+              help="TOML file with a [dqn] table (and [world], [sensors], [protocol]) overrides.")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None,
+              help="Checkpoint folder [default: the package's planners/checkpoints/dqn].")
+@click.option("--state-dir", type=click.Path(file_okay=False), default="runs/dqn", show_default=True,
+              help="Where resumable training states (optimizer, replay buffer, RNG) are kept.")
+@click.option("--resume/--no-resume", default=False, show_default=True,
+              help="Continue from the training states in --state-dir.")
+@click.option("--threads", type=click.IntRange(1, 256), default=1, show_default=True,
+              help="torch CPU threads.")
+@click.option("--dtype", type=click.Choice(["float16", "float32"]), default="float16",
+              show_default=True, help="Precision of the written checkpoint weights.")
+@click.option("--progress/--no-progress", default=True, show_default=True)
+@click.option("--deadline", default=None, metavar="ISO-TIME",
+              help="Start no new round of chunks after this time (e.g. 2026-12-12T10:30Z); "
+                   "a STOP file in --state-dir does the same.  Resume later with --resume.")
+@user_errors
+def command(inputs, seeds, profile, config_path, out_dir, state_dir, resume, threads, dtype,
+            progress, deadline):
+    """Train DQN checkpoints (paper: 2,000 episodes each, five seeds per input)."""
+    from planners.dqn.checkpoints import DEFAULT_DIR
+    from planners.dqn.training import parse_seeds, train_checkpoints
+
+    import datetime as dt
+
+    stop_at = None
+    if deadline is not None:
+        try:
+            stop_at = dt.datetime.fromisoformat(deadline)
+        except ValueError:
+            raise ValueError(f"--deadline must be an ISO time such as 2026-12-12T10:30Z, got {deadline!r}") from None
+        if stop_at.tzinfo is None:
+            stop_at = stop_at.replace(tzinfo=dt.timezone.utc)
+    torch.set_num_threads(threads)
+    config = load_config(profile, config_path)
+    seed_list = parse_seeds(seeds)
+    paths = train_checkpoints(config, list(dict.fromkeys(inputs)), seed_list,
+                              out_dir=out_dir or DEFAULT_DIR, state_dir=state_dir, resume=resume,
+                              dtype=getattr(torch, dtype), progress=progress,
+                              deadline=stop_at)
+    for p in paths:
+        click.echo(str(p))
