@@ -1,0 +1,202 @@
+"""The checkpoints a run used, and their training curves from the JSON sidecars.
+
+Which files a condition loads is the plug-ins' business; the report follows the
+shipped layout (worldmodels/checkpoints/gan/seed-<k>.*, planners/checkpoints/dqn/
+<input>-seed-<k>.*, k = estimate + 1) and draws whatever numeric series the
+sidecars hold, so it keeps working while the sidecar format grows.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from prism_plan.reporting.data import RunData
+from prism_plan.reporting.figures import DPI, save, text
+
+X_KEYS = ("epoch", "episode", "iteration", "update")
+MAX_PANELS = 6
+PANELS_PER_ROW = 3
+
+
+def _package_dir(package: str) -> Path | None:
+    try:
+        module = __import__(package)
+    except ImportError:
+        return None
+    return Path(module.__file__).parent if getattr(module, "__file__", None) else None
+
+
+def gan_dir(run: RunData) -> Path | None:
+    custom = getattr(getattr(run.config, "gan", None), "checkpoint_dir", "")
+    if custom:
+        return Path(custom)
+    base = _package_dir("worldmodels")
+    return base / "checkpoints" / "gan" if base else None
+
+
+def dqn_dir(run: RunData) -> Path | None:
+    custom = getattr(getattr(run.config, "dqn", None), "checkpoint_dir", "")
+    if custom:
+        return Path(custom)
+    base = _package_dir("planners")
+    return base / "checkpoints" / "dqn" if base else None
+
+
+def _uses_gan(world_model: str) -> bool:
+    return world_model in ("gan", "no-memory") or world_model.startswith("gan")
+
+
+def used(run: RunData) -> list[dict[str, Any]]:
+    """Per checkpoint family: the files that exist for the estimates this run evaluated."""
+    families: dict[tuple[str, str], dict[str, Any]] = {}
+    for cond in run.conditions:
+        cid = cond["condition"]
+        estimates = sorted({e["estimate"] for e in run.summary.get(cid, {}).get("estimates", [])})
+        if not estimates:
+            continue
+        wm = cond["world_model"]
+        if _uses_gan(wm) and gan_dir(run) is not None:
+            ks = [cond["world_model_estimate"] + 1] if cond["world_model_estimate"] is not None else \
+                [e + 1 for e in estimates]
+            fam = families.setdefault(("GAN", str(gan_dir(run))),
+                                      {"name": "GAN generator", "dir": gan_dir(run), "seeds": set(),
+                                       "conditions": [], "prefix": "seed-"})
+            fam["seeds"].update(ks)
+            fam["conditions"].append(cid)
+        if cond["kind"] == "policy" and cond["decision"].startswith("dqn") and dqn_dir(run) is not None:
+            inp = cond["decision"][4:] or "memory"
+            # DQN+GAN runs the memory-DQN checkpoints unless checkpoints of its own exist.
+            candidates = [inp, "memory"] if inp == "gan" else [inp]
+            name = next((c for c in candidates if any(dqn_dir(run).glob(f"{c}-seed-*"))), candidates[0])
+            fam = families.setdefault(("DQN", name), {"name": f"DQN ({name} input)", "dir": dqn_dir(run),
+                                                      "seeds": set(), "conditions": [],
+                                                      "prefix": f"{name}-seed-"})
+            fam["seeds"].update(e + 1 for e in estimates)
+            fam["conditions"].append(cid)
+    out = []
+    for fam in families.values():
+        files, sidecars = [], []
+        for k in sorted(fam["seeds"]):
+            for path in sorted(fam["dir"].glob(f"{fam['prefix']}{k}.*")) if fam["dir"].is_dir() else []:
+                files.append({"name": path.name, "bytes": path.stat().st_size})
+                if path.suffix == ".json":
+                    sidecars.append((k, path))
+        out.append({"name": fam["name"], "dir": str(fam["dir"]), "seeds": sorted(fam["seeds"]),
+                    "conditions": fam["conditions"], "files": files, "sidecars": sidecars})
+    return out
+
+
+def _numeric(values: list[Any]) -> np.ndarray | None:
+    """Numbers, booleans (as 0/1) and missing values (NaN); None if that is not what the list holds."""
+    if not all(v is None or isinstance(v, (int, float)) for v in values):
+        return None
+    arr = np.asarray([np.nan if v is None else float(v) for v in values], dtype=float)
+    return arr if np.isfinite(arr).sum() >= 2 else None
+
+
+def series(data: Any, prefix: str = "", depth: int = 0) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Numeric series in a sidecar: lists of numbers, lists of records, records of lists."""
+    found: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    if not isinstance(data, dict) or depth > 2:
+        return found
+    # A sibling list named epoch/episode/... is the x axis of the other lists of its length.
+    xs: dict[int, np.ndarray | None] = {}
+    for k in reversed(X_KEYS):  # the first x key in X_KEYS order wins
+        if isinstance(data.get(k), list):
+            xs[len(data[k])] = _numeric(data[k])
+    for key, value in data.items():
+        if key in X_KEYS or key in ("config", "settings"):
+            continue
+        name = f"{prefix}{key}"
+        if isinstance(value, list) and len(value) >= 2:
+            y = _numeric(value)
+            if y is not None:
+                x = xs.get(len(value))
+                found[name] = (x if x is not None else np.arange(1, len(value) + 1, dtype=float), y)
+            elif all(isinstance(v, dict) for v in value):
+                xkey = next((k for k in X_KEYS if all(k in v for v in value)), None)
+                x = _numeric([v[xkey] for v in value]) if xkey else None
+                x = x if x is not None else np.arange(1, len(value) + 1, dtype=float)
+                for f in value[0]:
+                    if f == xkey:
+                        continue
+                    y = _numeric([v.get(f) for v in value])
+                    if y is not None:
+                        found[f"{prefix}{f}" if key in ("history", "curve", "log") else f"{name}.{f}"] = (x, y)
+        elif isinstance(value, dict):
+            inner = "" if key in ("history", "curve", "log", "curves") else f"{name}."
+            found.update(series(value, prefix + inner, depth + 1))
+    return found
+
+
+def facts(data: Any) -> dict[str, str]:
+    """A sidecar's scalar fields (budget, time, hashes...), for the checkpoints table."""
+    if not isinstance(data, dict):
+        return {}
+    out = {}
+    for k, v in data.items():
+        if isinstance(v, (str, int, float, bool)) and not isinstance(v, dict):
+            text_v = str(v)
+            out[k] = text_v if len(text_v) <= 24 else text_v[:20] + "…"
+    return out
+
+
+def _smooth(y: np.ndarray) -> np.ndarray:
+    """A trailing moving average over ~2 % of the curve, skipping missing values."""
+    w = max(len(y) // 50, 1)
+    if w == 1:
+        return y
+    ok = np.isfinite(y)
+    num = np.convolve(np.where(ok, y, 0.0), np.ones(w), mode="valid")
+    den = np.convolve(ok.astype(float), np.ones(w), mode="valid")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return num / den
+
+
+def curves(run: RunData, out_dir: Path) -> list[dict[str, Any]]:
+    """One figure per checkpoint family with sidecars: one panel per series, one line per seed."""
+    out = []
+    for i, fam in enumerate(used(run)):
+        per_seed, seed_facts = {}, {}
+        for k, path in fam["sidecars"]:
+            try:
+                data = json.loads(path.read_text(encoding="utf-8"))
+            except (OSError, json.JSONDecodeError):
+                continue
+            per_seed[k] = series(data)
+            seed_facts[k] = facts(data)
+        names = list(dict.fromkeys(n for s in per_seed.values() for n in s))[:MAX_PANELS]
+        entry = {"name": fam["name"], "file": None, "series": names, "family": fam,
+                 "facts": seed_facts, "fact_keys": list(dict.fromkeys(k for f in seed_facts.values() for k in f))}
+        if names:
+            cols = min(len(names), PANELS_PER_ROW)
+            rows = (len(names) + cols - 1) // cols
+            fig = Figure(figsize=(4.0 * cols, 3.0 * rows), dpi=DPI, layout="constrained")
+            FigureCanvasAgg(fig)
+            for j, n in enumerate(names):
+                ax = fig.add_subplot(rows, cols, j + 1)
+                for k, s in sorted(per_seed.items()):
+                    if n not in s:
+                        continue
+                    x, y = s[n]
+                    long = len(y) > 100
+                    line, = ax.plot(x, y, linewidth=0.8, alpha=0.3 if long else 1.0,
+                                    label=None if long else f"seed {k}")
+                    if long:
+                        ys = _smooth(y)
+                        ax.plot(x[len(x) - len(ys):], ys, color=line.get_color(), linewidth=1.5,
+                                label=f"seed {k}")
+                ax.set_title(text(n), fontsize=9)
+                ax.set_xlabel("epoch" if fam["name"].startswith("GAN") else "episode", fontsize=8)
+                ax.tick_params(labelsize=8)
+                ax.grid(alpha=0.3)
+                ax.legend(fontsize=7, frameon=False)
+            entry["file"] = save(fig, out_dir, f"training-{i + 1:02d}.png")
+        out.append(entry)
+    return out

@@ -1,0 +1,96 @@
+"""Everything a report shows, read from a run folder: the results database first.
+
+The database is the source of truth: metrics are recomputed from its episode
+rows with :func:`prism_plan.metrics.summarise` (summary.json is not read), so a
+report never disagrees with the stored episodes.  run.json and
+worldmodel-eval.json are optional extras.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from prism_plan.config import Config
+from prism_plan.metrics import level_key, summarise
+from prism_plan.reporting.paper_values import PAPER_NAMES
+from prism_plan.runs import CONFIG_NAME, RUN_INFO_NAME, require_run
+
+WORLDMODEL_EVAL_NAME = "worldmodel-eval.json"
+
+
+@dataclass
+class RunData:
+    """One run folder, loaded."""
+
+    run_dir: Path
+    config: Config
+    #: Rows of the conditions table, paper conditions first (in the paper's order).
+    conditions: list[dict[str, Any]]
+    #: Every episode row, as ResultsStore.episodes() yields them.
+    rows: list[dict[str, Any]]
+    #: metrics.summarise(rows, cap): {condition: {"overall", "by_randomness", ...}}.
+    summary: dict[str, Any]
+    levels: list[float]
+    run_info: dict[str, Any] | None
+    worldmodel_eval: dict[str, Any] | None
+    config_text: str
+
+    @property
+    def ids(self) -> list[str]:
+        return [c["condition"] for c in self.conditions]
+
+    def by_level(self, condition: str, level: float) -> dict[str, Any] | None:
+        return self.summary.get(condition, {}).get("by_randomness", {}).get(level_key(level))
+
+    def overall(self, condition: str) -> dict[str, Any] | None:
+        return self.summary.get(condition, {}).get("overall")
+
+
+def label(condition: str) -> str:
+    """A reader's name for a condition: the paper's method name where it has one."""
+    paper = PAPER_NAMES.get(condition)
+    return f"{paper} ({condition})" if paper else condition
+
+
+def _read_json(path: Path) -> dict[str, Any] | None:
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def load_run(run_dir: Path) -> RunData:
+    """Read a run folder (RunFolderError if it is not one)."""
+    run_dir = Path(run_dir)
+    store, config = require_run(run_dir)
+    try:
+        table = store.conditions()
+        rows = list(store.episodes())
+    finally:
+        store.close()
+    known = {c["condition"] for c in table}
+    # Episodes of a condition missing from the conditions table still count.
+    for cond in dict.fromkeys(r["condition"] for r in rows):
+        if cond not in known:
+            table.append({"condition": cond, "world_model": "?", "decision": "?", "kind": "?",
+                          "world_model_estimate": None, "info": {}})
+            known.add(cond)
+    paper_order = list(PAPER_NAMES)
+    table.sort(key=lambda c: (paper_order.index(c["condition"]) if c["condition"] in PAPER_NAMES
+                              else len(paper_order)))
+    levels = sorted({float(r["randomness"]) for r in rows} or
+                    {float(x) for x in config.protocol.randomness_levels})
+    config_path = run_dir / CONFIG_NAME
+    return RunData(
+        run_dir=run_dir, config=config, conditions=table, rows=rows,
+        summary=summarise(rows, config.navigation.max_steps), levels=levels,
+        run_info=_read_json(run_dir / RUN_INFO_NAME),
+        worldmodel_eval=_read_json(run_dir / WORLDMODEL_EVAL_NAME),
+        config_text=config_path.read_text(encoding="utf-8") if config_path.is_file() else "",
+    )

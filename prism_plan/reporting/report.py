@@ -1,0 +1,139 @@
+"""``write_report(run_dir)``: RUN_DIR/index.html, its figures, and ompl-benchmark.log.
+
+Everything comes from the run folder: the results database (metrics are
+recomputed from its episodes), config.toml, run.json and the optional
+worldmodel-eval.json, plus the sidecars of the checkpoints used.  The page is
+rendered by Jinja2 with autoescaping, so names coming from plug-ins are text.
+"""
+
+from __future__ import annotations
+
+import shlex
+import time
+from pathlib import Path
+from typing import Any
+
+import jinja2
+
+from prism_plan.reporting import checkpoints, episodes, figures, tables
+from prism_plan.reporting import paper_values as paper
+from prism_plan.reporting.benchmark_log import LOG_NAME, write_benchmark_log
+from prism_plan.reporting.data import RunData, label, load_run
+from prism_plan.runs import atomic_write_text
+
+REPORT_NAME = "index.html"
+FIGURES_DIR = "figures"
+OWN_FIGURES = ("fig*.png", "matrix-*.png", "episodes-*.png", "training-*.png")
+
+
+def _environment() -> jinja2.Environment:
+    return jinja2.Environment(loader=jinja2.PackageLoader("prism_plan", "templates"),
+                              autoescape=True, undefined=jinja2.StrictUndefined,
+                              trim_blocks=True, lstrip_blocks=True)
+
+
+def reproduce_command(run: RunData) -> str:
+    """A compare command that reruns exactly this matrix with the stored configuration."""
+    planners = [c for c in run.conditions if c["kind"] == "planner"]
+    policies = [c["condition"] for c in run.conditions if c["kind"] == "policy"]
+    parts = ["prism-plan", "compare", "--config", str(run.run_dir / "config.toml")]
+    if planners:
+        parts += ["--world-models", ",".join(dict.fromkeys(c["world_model"] for c in planners)),
+                  "--planners", ",".join(dict.fromkeys(c["decision"] for c in planners))]
+    parts += ["--policies", ",".join(policies)] if policies else ["--no-dqn"]
+    parts += ["--out", "NEW_RUN_DIR"]
+    return " ".join(shlex.quote(p) for p in parts)
+
+
+def _figures(run: RunData, out: Path) -> dict[str, Any]:
+    cap = run.config.navigation.max_steps
+    sd = "Error bars: sample SD across the estimate-level values"
+    return {
+        "fig2": {"file": figures.level_plot(run, "steps_all", "all-episode steps", out, "fig2-steps.png"),
+                 "title": "Figure 2. All-episode steps across goal-randomness levels",
+                 "caption": f"Mean across estimates of each estimate's mean steps at that level; failed "
+                            f"episodes count the {cap}-step cap. {sd}. Dashed lines with hollow markers: "
+                            "the paper's Table 1 values (shifted slightly right so both stay visible)."},
+        "fig3": figures.difference_plot(run, out, "fig3-difference.png"),
+        "fig4": {"file": figures.level_plot(run, "success_rate", "success rate (%)", out, "fig4-success.png"),
+                 "title": "Figure 4. Success rate across goal-randomness levels",
+                 "caption": f"Percentage of episodes reaching the goal within {cap} steps, mean across "
+                            f"estimates. {sd}. Dashed, hollow: the paper's Table 1."},
+        "fig5": {"file": figures.solve_curve_plot(run, out, "fig5-solve-curve.png"),
+                 "title": "Figure 5. Cumulative solve rate",
+                 "caption": "For each step budget t, the share of episodes solved in t or fewer steps, "
+                            "computed within each estimate over all levels pooled; the line is the mean of "
+                            "the estimate-level curves and the shaded band ± their sample SD. The paper "
+                            "publishes no numbers for this figure."},
+        "fig6": {"file": figures.level_plot(run, "excess_path", "excess path (moves)", out, "fig6-excess.png"),
+                 "title": "Figure 6. Successful-episode excess path across goal-randomness levels",
+                 "caption": "Executed moves beyond the breadth-first shortest path on the true map, over "
+                            f"successful episodes only (failures excluded). {sd}. Dashed, hollow: the "
+                            "paper's Table 1. Few successes (e.g. weak policies) make this an easy subset."},
+        "heatmap": figures.heatmap(run, out, "matrix-heatmap.png"),
+    }
+
+
+def context(run: RunData, out: Path) -> dict[str, Any]:
+    info = run.run_info or {}
+    figs = _figures(run, out)
+    wms, pls, _ = figures.matrix(run)
+    proto = run.config.protocol
+    ep_figs, ep_skipped = episodes.example_episodes(run, out)
+    missing_fig3 = [c for c in figures.FIG3_CONDITIONS if c not in run.summary]
+    return {
+        "run_name": run.run_dir.resolve().name,
+        "run_dir": str(run.run_dir.resolve()),
+        "generated": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "n_conditions": len(run.ids), "n_episodes": len(run.rows),
+        "estimates": proto.estimates, "episodes_per_level": proto.episodes_per_level,
+        "levels": ", ".join(f"{x:.2f}" for x in run.levels), "cap": run.config.navigation.max_steps,
+        "size": run.config.world.size,
+        "paper_protocol": (proto.estimates == 5 and proto.episodes_per_level == 200
+                           and run.config.navigation.max_steps == 100),
+        "conditions": [{"id": c["condition"], "label": label(c["condition"]), "world_model": c["world_model"],
+                        "decision": c["decision"], "kind": c["kind"],
+                        "fixed": c["world_model_estimate"], "in_paper": c["condition"] in paper.PAPER_NAMES}
+                       for c in run.conditions],
+        "table3": tables.table3(run), "table3_headings": tables.TABLE3_HEADINGS,
+        "table1": tables.table1(run), "table1_headings": tables.TABLE1_HEADINGS,
+        "table2": tables.table2(run),
+        "figs": figs, "fig3_paper": paper.FIGURE3, "fig3_missing": [label(c) for c in missing_fig3],
+        "matrix_world_models": wms, "matrix_planners": pls,
+        "policies": [label(c["condition"]) for c in run.conditions if c["kind"] == "policy"],
+        "episode_figs": ep_figs, "episodes_skipped": ep_skipped,
+        "training": checkpoints.curves(run, out),
+        "diagnostics": tables.diagnostics(run),
+        "command": info.get("command"), "reproduce": reproduce_command(run),
+        "run_info": info, "environment": info.get("environment") or {},
+        "wall_time": info.get("wall_time_s"),
+        "started": _utc(info.get("started")), "finished": _utc(info.get("finished")),
+        "config_text": run.config_text, "log_name": LOG_NAME,
+        "has_worldmodel_eval": run.worldmodel_eval is not None,
+        "paper_names": paper.PAPER_NAMES,
+    }
+
+
+def _utc(t: float | None) -> str | None:
+    return None if t is None else time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime(t))
+
+
+def write_report(run_dir: Path) -> Path:
+    """Write RUN_DIR/index.html, RUN_DIR/figures/*.png and RUN_DIR/ompl-benchmark.log.
+
+    Raises RunFolderError (a ValueError) if RUN_DIR is not a run folder.
+    """
+    t0 = time.perf_counter()
+    run = load_run(Path(run_dir))
+    out = run.run_dir / FIGURES_DIR
+    # Figures of a previous report (e.g. of conditions since removed) must not linger.
+    for pattern in OWN_FIGURES:
+        for old in out.glob(pattern):
+            old.unlink()
+    ctx = context(run, out)
+    write_benchmark_log(run)
+    ctx["generation_s"] = f"{time.perf_counter() - t0:.1f}"
+    html = _environment().get_template("report.html.j2").render(**ctx)
+    path = run.run_dir / REPORT_NAME
+    atomic_write_text(path, html)
+    return path

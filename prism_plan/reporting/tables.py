@@ -1,0 +1,148 @@
+"""Tables 1-3 as rows of formatted cells, ours beside the paper's where it has a number."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from prism_plan.metrics import METRICS
+from prism_plan.reporting import paper_values as paper
+from prism_plan.reporting.data import RunData, label
+
+
+def fmt(mean: float | None, sd: float | None = None, digits: int = 2) -> str:
+    """'mean ± sd' (just the mean when there is no SD, '–' when there is no value)."""
+    if mean is None or (isinstance(mean, float) and math.isnan(mean)):
+        return "–"
+    if sd is None or (isinstance(sd, float) and math.isnan(sd)):
+        return f"{mean:.{digits}f}"
+    return f"{mean:.{digits}f} ± {sd:.{digits}f}"
+
+
+def cell(ours: dict[str, Any] | None, published: tuple[float, float] | None,
+         digits: int = 2) -> dict[str, Any]:
+    """One table cell: our mean ± SD, the paper's, and ours minus the paper's mean."""
+    mean = None if ours is None else ours.get("mean")
+    out: dict[str, Any] = {"ours": fmt(mean, None if ours is None else ours.get("sd"), digits),
+                           "paper": None, "delta": None}
+    if published is not None:
+        out["paper"] = fmt(published[0], published[1], digits)
+        if mean is not None:
+            out["delta"] = f"{mean - published[0]:+.{digits}f}"
+    return out
+
+
+def _range(rng: list[float] | None, published: tuple[float, float] | None) -> dict[str, Any]:
+    out: dict[str, Any] = {"ours": "–" if not rng else f"{rng[0]:.1f} to {rng[1]:.1f}",
+                           "paper": None, "delta": None}
+    if published is not None:
+        out["paper"] = f"{published[0]:.1f} to {published[1]:.1f}"
+    return out
+
+
+def table3(run: RunData) -> list[dict[str, Any]]:
+    """Overall performance per condition (Table 3, plus the two successful-episode columns)."""
+    rows = []
+    for cond in run.ids:
+        overall = run.overall(cond)
+        published = paper.TABLE3.get(cond, {})
+        excess_paper = paper.OVERALL_EXCESS.get(cond)
+        estimates = run.summary.get(cond, {}).get("estimates", [])
+        rows.append({
+            "condition": cond, "label": label(cond),
+            "estimates": len(estimates),
+            "episodes": sum(e["episodes"] for e in estimates),
+            "in_paper": cond in paper.TABLE3,
+            "cells": [
+                cell(overall and overall["success_rate"], published.get("success_rate")),
+                cell(overall and overall["steps_all"], published.get("steps_all")),
+                cell(overall and overall["steps_success"], None),
+                cell(overall and overall["excess_path"], excess_paper),
+                _range(overall and overall["success_range"], published.get("success_range")),
+            ],
+        })
+    return rows
+
+
+TABLE3_HEADINGS = ("Success rate (%)", "All-episode steps", "Successful-episode steps",
+                   "Successful-episode excess path", "Estimate-level success range (%)")
+
+
+def table1(run: RunData) -> list[dict[str, Any]]:
+    """Per-level outcomes: one group per randomness level, one row per condition (Table 1)."""
+    groups = []
+    for level in run.levels:
+        rows = []
+        for cond in run.ids:
+            ours = run.by_level(cond, level)
+            published = paper.table1(cond, level) or {}
+            rows.append({"condition": cond, "label": label(cond),
+                         "cells": [cell(ours and ours[m], published.get(m)) for m in METRICS]})
+        groups.append({"level": f"{level:.2f}", "rows": rows})
+    return groups
+
+
+TABLE1_HEADINGS = tuple(paper.METRIC_NAMES[m] for m in METRICS)
+
+
+def _as_percent(key: str, value: float | None, units: Any) -> float | None:
+    """Accuracy-like values in percent, whichever unit the evaluation file used."""
+    if value is None or not isinstance(value, (int, float)):
+        return None
+    if not paper.TABLE2_METRICS[key][1]:
+        return float(value)
+    unit = units.get(key) if isinstance(units, dict) else units
+    if isinstance(unit, str):
+        return float(value) * (100.0 if unit.lower().startswith("frac") else 1.0)
+    return float(value) * 100.0 if abs(value) <= 1.0 else float(value)
+
+
+_T2_DIGITS = {"macro_iou": 3, "brier": 3, "ece": 3}
+
+
+def table2(run: RunData) -> dict[str, Any] | None:
+    """The direct world-model evaluation (Table 2) when worldmodel-eval.json is present."""
+    data = run.worldmodel_eval
+    if not data:
+        return None
+    units = data.get("units")
+    keys = list(paper.TABLE2_METRICS)
+
+    def values(metrics: dict[str, Any]) -> list[str]:
+        return [fmt(_as_percent(k, metrics.get(k), units), None, _T2_DIGITS.get(k, 2)) for k in keys]
+
+    ours = [{"name": name, "cells": values(m)} for name, m in (data.get("checkpoints") or {}).items()
+            if isinstance(m, dict)]
+    mean, sd = data.get("mean") or {}, data.get("sd") or {}
+    mean_row = []
+    for k in keys:
+        m, s = _as_percent(k, mean.get(k), units), _as_percent(k, sd.get(k), units)
+        mean_row.append(cell({"mean": m, "sd": s} if m is not None else None, paper.TABLE2_MEAN[k],
+                             _T2_DIGITS.get(k, 2)))
+    baselines = [{"name": name, "cells": values(m)} for name, m in (data.get("baselines") or {}).items()
+                 if isinstance(m, dict)]
+    published = [{"name": f"GAN Checkpoint {i + 1}", "cells": [
+        fmt(v, None, _T2_DIGITS.get(k, 2)) for k, v in m.items()]}
+        for i, m in enumerate(paper.TABLE2_CHECKPOINTS.values())]
+    return {"headings": [paper.TABLE2_METRICS[k][0] for k in keys], "checkpoints": ours,
+            "mean": mean_row, "baselines": baselines, "paper": published}
+
+
+def diagnostics(run: RunData) -> list[dict[str, Any]]:
+    """Where the steps came from and where the time went, per condition."""
+    out = []
+    for cond in run.ids:
+        d = run.summary.get(cond, {}).get("diagnostics")
+        if not d:
+            continue
+        reasons = ", ".join(f"{k}: {v}" for k, v in sorted(d["failure_reasons"].items())) or "–"
+        out.append({
+            "condition": cond, "label": label(cond), "episodes": d["episodes"], "planner_calls": d["planner_calls"],
+            "planner_failures": d["planner_failures"], "reasons": reasons,
+            "fallback": f"{100 * d['fallback_step_share']:.1f}",
+            "resamples": d["resamples_adopted"],
+            "plan_ms": f"{1000 * d['plan_time_s'] / max(d['episodes'], 1):.2f}",
+            "model_ms": f"{1000 * d['model_time_s'] / max(d['episodes'], 1):.2f}",
+            "wall_ms": f"{1000 * d['wall_time_s'] / max(d['episodes'], 1):.2f}",
+        })
+    return out

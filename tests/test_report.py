@@ -1,0 +1,283 @@
+"""The comparison report: tables, figures, escaping, the OMPL benchmark log, the command,
+and the page in headless Chromium (Debian's ``chromium`` and ``chromium-driver``; the
+test skips with the reason when they are missing)."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import sqlite3
+from html.parser import HTMLParser
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from prism_plan.cli import main
+from prism_plan.config import to_dict
+from prism_plan.metrics import summarise
+from prism_plan.reporting import LOG_NAME, write_report
+from prism_plan.runs import require_run
+from prism_plan.store import ResultsStore
+
+EVIL = "<script>alert(1)</script>"
+
+
+def _compare(out: Path) -> None:
+    # Named plug-ins (not "every registered one"), so the test needs no trained checkpoints.
+    result = CliRunner().invoke(main, ["compare", "--profile", "smoke", "--no-dqn", "--no-report",
+                                       "--world-models", "memory,centre-prior", "--planners", "astar",
+                                       "--workers", "1", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory) -> Path:
+    """A smoke-profile run of the registered world models x planners, with its report."""
+    out = tmp_path_factory.mktemp("report") / "smoke"
+    _compare(out)
+    write_report(out)
+    return out
+
+
+def _copy_rows(store: ResultsStore, rows: list[dict], condition: str) -> None:
+    store.write_episodes([dict(r, condition=condition) for r in rows])
+
+
+@pytest.fixture(scope="module")
+def rich_run(smoke_run, tmp_path_factory) -> Path:
+    """The smoke run plus stand-in rows for paper conditions, a plug-in with a hostile name,
+    a world-model evaluation file and a GAN checkpoint sidecar, written straight into the store."""
+    out = tmp_path_factory.mktemp("report") / "rich"
+    out.mkdir()
+    for name in ("results.sqlite", "config.toml", "run.json"):
+        shutil.copy(smoke_run / name, out / name)
+    ckpt = out / "ckpt"
+    ckpt.mkdir()
+    (ckpt / "seed-1.json").write_text(json.dumps(
+        {"epochs": 3, "history": [{"epoch": i, "loss_g": 1.0 / i, "loss_d": 0.5} for i in range(1, 4)]}))
+    store, config = require_run(out)
+    cfg = to_dict(config)
+    cfg["gan"]["checkpoint_dir"] = str(ckpt)
+    store.set_meta("config", cfg)
+    rows = list(store.episodes("memory+astar"))
+    other = list(store.episodes("centre-prior+astar"))
+    store.add_condition("gan+astar", "gan", "astar", "planner", None)
+    _copy_rows(store, rows, "gan+astar")
+    store.add_condition("dqn-memory", "memory", "dqn-memory", "policy", None)
+    _copy_rows(store, [dict(r, success=False, steps=100, steps_all=100, excess=None) for r in other],
+               "dqn-memory")
+    store.add_condition(EVIL, EVIL, "astar", "planner", None)
+    _copy_rows(store, rows, EVIL)
+    store.close()
+    (out / "worldmodel-eval.json").write_text(json.dumps({
+        "checkpoints": {"gan-1": {"unknown_cell_accuracy": 0.7, "macro_iou": 0.3, "wall_precision": 0.75,
+                                  "wall_recall": 0.76, "goal_top1": 0.25, "goal_error": 2.2, "brier": 0.6,
+                                  "ece": 0.07}},
+        "mean": {"unknown_cell_accuracy": 0.7, "macro_iou": 0.3},
+        "sd": {"unknown_cell_accuracy": 0.01, "macro_iou": 0.01},
+        "baselines": {"all-wall": {"unknown_cell_accuracy": 0.55}, "centre-goal": {"goal_top1": 0.04}},
+    }))
+    write_report(out)
+    return out
+
+
+class _Page(HTMLParser):
+    def __init__(self) -> None:
+        super().__init__()
+        self.ids: set[str] = set()
+        self.images: list[str] = []
+        self.scripts = 0
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if "id" in a:
+            self.ids.add(a["id"])
+        if tag == "img":
+            self.images.append(a["src"])
+        if tag == "script":
+            self.scripts += 1
+
+
+def _page(run: Path) -> tuple[str, _Page]:
+    html = (run / "index.html").read_text(encoding="utf-8")
+    parser = _Page()
+    parser.feed(html)
+    return html, parser
+
+
+@pytest.mark.parametrize("section", ["table3-table", "table1-table", "diagnostics-table", "conditions-table",
+                                     "fig2", "fig4", "fig5", "fig6", "heatmap", "command",
+                                     "reproduce-command", "config"])
+def test_the_smoke_report_has_every_section(smoke_run, section):
+    _, page = _page(smoke_run)
+    assert section in page.ids
+
+
+def test_every_image_the_page_references_exists(smoke_run):
+    _, page = _page(smoke_run)
+    assert len(page.images) >= 7  # figures 2, 4, 5, 6, heat map, two example-episode figures
+    for src in page.images:
+        assert not src.startswith(("http:", "https:", "/")), src  # readable from disk, no server
+        path = smoke_run / src
+        assert path.is_file() and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", src
+
+
+def test_without_dqn_the_page_says_why_figure_3_is_missing(smoke_run):
+    html, _ = _page(smoke_run)
+    assert "needs both conditions" in html and "DQN+memory (dqn-memory)" in html
+
+
+def test_table_numbers_are_recomputed_from_the_database(smoke_run):
+    html, _ = _page(smoke_run)
+    store, config = require_run(smoke_run)
+    summary = summarise(store.episodes(), config.navigation.max_steps)
+    store.close()
+    for cond, s in summary.items():
+        m = s["overall"]["steps_all"]
+        assert f"{m['mean']:.2f} ± {m['sd']:.2f}" in html, cond
+
+
+def test_the_papers_values_stand_beside_ours(smoke_run):
+    html, _ = _page(smoke_run)
+    # Memory-only A*: Table 3 success 99.60 ± 0.22, Table 1 level 0.00 steps 10.14 ± 0.00.
+    assert "<b>paper</b> 99.60 ± 0.22" in html
+    assert "<b>paper</b> 10.14 ± 0.00" in html
+    assert re.search(r"Δ [+-]\d+\.\d\d", html)
+
+
+def test_a_hostile_plugin_name_is_text_not_markup(rich_run):
+    html, page = _page(rich_run)
+    assert EVIL not in html
+    assert "&lt;script&gt;alert(1)&lt;/script&gt;" in html
+    assert page.scripts == 0
+
+
+def test_figure_3_is_drawn_with_its_fit_when_both_conditions_exist(rich_run):
+    html, page = _page(rich_run)
+    assert "fig3-difference.png" in page.images[1] or any("fig3" in s for s in page.images)
+    assert re.search(r"Ours: slope <b>-?\d+\.\d\d</b> steps per randomness unit,\s+R² <b>", html)
+    assert "slope -2.43" in html
+
+
+def test_table_2_shows_our_evaluation_baselines_and_the_paper(rich_run):
+    html, page = _page(rich_run)
+    assert "table2-table" in page.ids
+    table = html[html.index('id="table2-table"'):html.index("</table>", html.index('id="table2-table"'))]
+    assert "70.00" in table  # 0.7 as a fraction shown in percent
+    assert "baseline: all-wall" in table and "baseline: centre-goal" in table
+    assert "paper: GAN Checkpoint 5" in table and "<b>paper</b> 71.70 ± 1.26" in table
+
+
+def test_training_curves_come_from_the_checkpoint_sidecars(rich_run):
+    html, page = _page(rich_run)
+    assert any(s.startswith("figures/training-") for s in page.images)
+    assert "seed-1.json" in html
+
+
+@pytest.mark.parametrize("run_name", ["smoke_run", "rich_run"])
+def test_the_benchmark_log_reads_back_with_ompl(run_name, request, tmp_path):
+    tools = pytest.importorskip("ompl.tools")
+    run = request.getfixturevalue(run_name)
+    db = tmp_path / "bench.db"
+    tools.readBenchmarkLog(str(db), [str(run / LOG_NAME)], False)
+    con = sqlite3.connect(db)
+    got = dict(con.execute("SELECT p.name, COUNT(*) FROM runs r JOIN plannerConfigs p ON p.id = r.plannerid "
+                           "GROUP BY p.name").fetchall())
+    columns = {row[1] for row in con.execute("PRAGMA table_info(runs)")}
+    statuses = [row[0] for row in con.execute("SELECT description FROM enums WHERE name = 'status'")]
+    solved = dict(con.execute("SELECT p.name, SUM(solved) FROM runs r JOIN plannerConfigs p "
+                              "ON p.id = r.plannerid GROUP BY p.name").fetchall())
+    name = con.execute("SELECT name FROM experiments").fetchone()[0]
+    con.close()
+    store, _ = require_run(run)
+    expected = {c["condition"]: store.count(c["condition"]) for c in store.conditions()}
+    successes = {c: sum(r["success"] for r in store.episodes(c)) for c in expected}
+    store.close()
+    assert got == expected
+    assert solved == successes
+    assert {"time", "solved", "status", "steps", "path_length"} <= columns
+    assert statuses[0] == "reached goal"
+    assert name == f"prism-plan_{run.name}"
+
+
+def test_report_command_writes_the_page(smoke_run):
+    result = CliRunner().invoke(main, ["report", str(smoke_run)])
+    assert result.exit_code == 0, result.output
+    assert result.output.strip().endswith("index.html")
+
+
+@pytest.mark.parametrize("make", [lambda p: p / "missing", lambda p: p],
+                         ids=["folder-does-not-exist", "folder-is-not-a-run"])
+def test_report_command_refuses_what_is_not_a_run_folder(make, tmp_path):
+    result = CliRunner().invoke(main, ["report", str(make(tmp_path))])
+    assert result.exit_code == 2
+    error_lines = [line for line in result.output.splitlines() if line.startswith("Error:")]
+    assert len(error_lines) == 1 and ("does not exist" in error_lines[0] or "not a run folder" in error_lines[0])
+    assert "Traceback" not in result.output
+
+
+# -- the page in a real browser ---------------------------------------------------
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+CHROMEDRIVER = shutil.which("chromedriver")
+
+needs_chromium = pytest.mark.skipif(
+    CHROMIUM is None or CHROMEDRIVER is None,
+    reason="headless Chromium is not installed (apt-get install -y chromium chromium-driver)")
+
+
+@pytest.fixture(scope="module")
+def browser():
+    """Headless Chromium through chromedriver, keeping the page's console log."""
+    webdriver = pytest.importorskip("selenium.webdriver", reason="selenium is not installed")
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for flag in ("--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+                 "--disable-background-networking", "--disable-dev-shm-usage", "--window-size=1280,900"):
+        options.add_argument(flag)
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    service = webdriver.ChromeService(executable_path=CHROMEDRIVER)
+    try:
+        driver = webdriver.Chrome(options=options, service=service)
+    except Exception as exc:  # noqa: BLE001 - a broken install should say so, not error the suite
+        pytest.skip(f"headless Chromium did not start: {str(exc).splitlines()[0]}")
+    yield driver
+    driver.quit()
+
+
+@needs_chromium
+def test_the_report_renders_in_headless_chromium(browser, rich_run, tmp_path):
+    """Tables shown, every image decoded, no console errors; screenshot to $PRISM_REPORT_SCREENSHOT."""
+    from selenium.webdriver.common.by import By
+
+    browser.get((rich_run / "index.html").resolve().as_uri())
+    assert browser.title.startswith("prism-plan report")
+
+    for table_id in ("table3-table", "table1-table", "table2-table", "diagnostics-table"):
+        table = browser.find_element(By.ID, table_id)
+        assert table.is_displayed(), table_id
+        assert len(table.find_elements(By.CSS_SELECTOR, "tbody tr")) >= 3, table_id
+
+    images = browser.find_elements(By.TAG_NAME, "img")
+    assert len(images) >= 8
+    broken = [img.get_attribute("src") for img in images
+              if not browser.execute_script("return arguments[0].complete && arguments[0].naturalWidth > 0",
+                                            img)]
+    assert broken == []
+
+    # The hostile plug-in name is shown as text and ran nothing.
+    assert EVIL in browser.find_element(By.ID, "table3-table").text
+    assert browser.execute_script("return document.scripts.length") == 0
+
+    errors = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
+    assert errors == []
+
+    height = browser.execute_script("return document.documentElement.scrollHeight")
+    browser.set_window_size(1280, min(height + 100, 20000))
+    shot = Path(os.environ.get("PRISM_REPORT_SCREENSHOT") or tmp_path / "report.png")
+    shot.parent.mkdir(parents=True, exist_ok=True)
+    assert browser.save_screenshot(str(shot))
+    assert shot.stat().st_size > 10_000
