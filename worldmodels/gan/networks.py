@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 
 import torch
+import torch.nn.functional as F
 from torch import Tensor, nn
 
 from prism_plan.tiles import NUM_CHANNELS
@@ -55,13 +56,32 @@ def init_params(shapes: dict[str, tuple[int, int]], gen: torch.Generator) -> dic
 
 def generator_forward(p: dict[str, Tensor], x: Tensor, z: Tensor) -> Tensor:
     """Logits, flat (…, 5*H*W).  Stacked (K, B, ·) inputs use baddbmm; (B, ·) use addmm."""
-    if x.dim() == 3:
-        h = torch.sigmoid(torch.baddbmm(p["b1"], x, p["w1"]))
-        h = torch.sigmoid(torch.baddbmm(p["b2"], torch.cat((h, z), dim=-1), p["w2"]))
-        return torch.baddbmm(p["b3"], h, p["w3"])
-    h = torch.sigmoid(torch.addmm(p["b1"], x, p["w1"]))
-    h = torch.sigmoid(torch.addmm(p["b2"], torch.cat((h, z), dim=-1), p["w2"]))
-    return torch.addmm(p["b3"], h, p["w3"])
+    mm = torch.baddbmm if x.dim() == 3 else torch.addmm
+    return generator_head(p, mm(p["b1"], x, p["w1"]), z)
+
+
+def generator_head(p: dict[str, Tensor], pre1: Tensor, z: Tensor) -> Tensor:
+    """The generator after its first linear layer: ``pre1`` is x @ w1 + b1."""
+    mm = torch.baddbmm if pre1.dim() == 3 else torch.addmm
+    h = torch.sigmoid(pre1)
+    h = torch.sigmoid(mm(p["b2"], torch.cat((h, z), dim=-1), p["w2"]))
+    return mm(p["b3"], h, p["w3"])
+
+
+def sparse_first_layer(p: dict[str, Tensor], active: Tensor, pad: int) -> Tensor:
+    """x @ w1 + b1 for stacked binary inputs given as active positions (exact; the inputs are 0/1).
+
+    ``active`` (K, B, L) holds, per sample, the flat indices of its ones offset by
+    ``k * d_in`` into the stacked weight, padded with ``pad`` (a position that is
+    never active: the always-zero fifth channel).  About 6 % of the inputs are
+    ones, so summing their weight rows (embedding_bag) replaces the dense product
+    and its weight gradient.
+    """
+    k, b, length = active.shape
+    w1 = p["w1"]
+    rows = F.embedding_bag(active.reshape(k * b, length), w1.reshape(-1, w1.shape[-1]), mode="sum",
+                           padding_idx=pad)
+    return rows.view(k, b, -1) + p["b1"]
 
 
 def discriminator_forward(p: dict[str, Tensor], maps: Tensor, masks: tuple[Tensor, ...] | None) -> Tensor:

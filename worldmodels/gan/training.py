@@ -28,14 +28,14 @@ from torch import Tensor
 from prism_plan.encoding import input_channels
 from prism_plan.seeds import GAN_TRAIN, derive_seed
 from prism_plan.sensing import SensorConfig
-from prism_plan.tiles import NUM_CHANNELS
+from prism_plan.tiles import NUM_CHANNELS, UNKNOWN_CHANNEL
 from prism_plan.worlds import WorldConfig
 from worldmodels.gan.config import GANConfig
 from worldmodels.gan.data import Samples, dataset_for_epoch
 from worldmodels.gan.losses import TERMS, discriminator_loss, generator_loss
 from worldmodels.gan.networks import (Discriminator, Generator, discriminator_forward,
-                                      discriminator_shapes, generator_forward, generator_shapes,
-                                      init_params)
+                                      discriminator_shapes, generator_forward, generator_head,
+                                      generator_shapes, init_params, sparse_first_layer)
 
 
 def stream_seed(base: int, seed: int, purpose: str, *parts: int) -> int:
@@ -87,6 +87,20 @@ class _Data:
         self.goal_known = torch.from_numpy(s.goal_known)
         # The discriminator's real input: the one-hot true map, channel-major like the logits.
         self.real = F.one_hot(self.t, NUM_CHANNELS).permute(0, 2, 1).reshape(self.n, -1).to(torch.float32)
+        # Positions of the ones of each (binary) input, for the sparse first layer.
+        if not bool(((self.x == 0) | (self.x == 1)).all()):
+            raise ValueError("generator inputs must be binary for the sparse first layer")
+        nnz = (self.x != 0).sum(1)
+        self.length = int(nnz.max()) if self.n else 1
+        order = torch.argsort((self.x == 0).to(torch.int8), dim=1, stable=True)[:, :self.length]
+        valid = torch.arange(self.length).unsqueeze(0) < nnz.unsqueeze(1)
+        self.active = torch.where(valid, order, torch.full_like(order, -1))
+
+    def stacked_active(self, k: int, d_in: int, length: int, pad: int) -> Tensor:
+        """Active positions offset into seed ``k``'s block of the stacked w1, padded with ``pad``."""
+        a = torch.full((self.n, length), pad, dtype=torch.long)
+        a[:, :self.length] = torch.where(self.active >= 0, self.active + k * d_in, torch.tensor(pad))
+        return a
 
 
 class _TrainerBase:
@@ -152,8 +166,9 @@ class EnsembleTrainer(_TrainerBase):
     """K seeds trained as one batched ensemble (stacked weights, baddbmm, one fused Adam step)."""
 
     def __init__(self, cfg: GANConfig, seeds: list[int], base_seed: int = 0, *,
-                 fused: bool = True, **kw) -> None:
+                 fused: bool = True, sparse: bool = True, **kw) -> None:
         super().__init__(cfg, seeds, base_seed, **kw)
+        self.sparse = sparse
         inits = [self._init_params(s) for s in self.seeds]
         self.g = {n: torch.stack([gi[n] for gi, _ in inits]).requires_grad_(True) for n in inits[0][0]}
         self.d = {n: torch.stack([di[n] for _, di in inits]).requires_grad_(True) for n in inits[0][1]}
@@ -174,6 +189,16 @@ class EnsembleTrainer(_TrainerBase):
         KN = torch.stack([d.known for d in data])
         GK = torch.stack([d.goal_known for d in data])
         R = torch.stack([d.real for d in data])
+        d_in = self.in_channels * self.hw
+        pad = UNKNOWN_CHANNEL * self.hw            # an always-zero input of seed 0: never active
+        if self.sparse:
+            length = max(d.length for d in data)
+            A = torch.stack([d.stacked_active(i, d_in, length, pad) for i, d in enumerate(data)])
+
+        def forward(x: Tensor, a: Tensor | None, z: Tensor) -> Tensor:
+            if a is None:
+                return generator_forward(self.g, x, z)
+            return generator_head(self.g, sparse_first_layer(self.g, a, pad), z)
         perms, gens = self._epoch_streams(epoch, n)
         perms_t = torch.from_numpy(perms)
         rows = torch.arange(k_n).unsqueeze(1)
@@ -186,12 +211,13 @@ class EnsembleTrainer(_TrainerBase):
             idx = perms_t[:, start:start + bsz]
             b = idx.shape[1]
             x, t, known, gk = X[rows, idx], T[rows, idx], KN[rows, idx], GK[rows, idx]
+            a = A[rows, idx] if self.sparse else None
             d_step = self.batch_counter % cfg.discriminator_every == 0
             draws = [draw_batch(g, cfg, b, d_step, self.map_dim) for g in gens]
             dr = {key: torch.stack([d[key] for d in draws]) for key in draws[0]}
             if d_step:
                 with torch.no_grad():
-                    fake = torch.softmax(generator_forward(self.g, x, dr["z_d"]).view(k_n, b, NUM_CHANNELS, -1),
+                    fake = torch.softmax(forward(x, a, dr["z_d"]).view(k_n, b, NUM_CHANNELS, -1),
                                          dim=2).view(k_n, b, -1)
                 real_in = R[rows, idx] + sd * dr["inst_real"]
                 fake_in = fake + sd * dr["inst_fake"]
@@ -207,7 +233,7 @@ class EnsembleTrainer(_TrainerBase):
             if d_frozen is None:
                 d_frozen = {name: p.detach() for name, p in self.d.items()}
             for u in range(cfg.generator_updates):
-                logits = generator_forward(self.g, x, dr["z_g"][:, u]).view(k_n, b, NUM_CHANNELS, -1)
+                logits = forward(x, a, dr["z_g"][:, u]).view(k_n, b, NUM_CHANNELS, -1)
                 probs = torch.softmax(logits, dim=2).view(k_n, b, -1)
                 d_logit = discriminator_forward(d_frozen, probs, (dr["m_g1"][:, u], dr["m_g2"][:, u]))
                 terms = generator_loss(cfg, logits, t, known, gk, d_logit)
