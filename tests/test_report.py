@@ -16,10 +16,10 @@ import pytest
 from click.testing import CliRunner
 
 from prism_plan.cli import main
-from prism_plan.config import to_dict
+from prism_plan.config import load_config, to_dict
 from prism_plan.metrics import summarise
 from prism_plan.reporting import LOG_NAME, write_report
-from prism_plan.runs import require_run
+from prism_plan.runs import open_run, require_run
 from prism_plan.store import ResultsStore
 
 EVIL = "<script>alert(1)</script>"
@@ -217,6 +217,42 @@ def test_report_command_refuses_what_is_not_a_run_folder(make, tmp_path):
     error_lines = [line for line in result.output.splitlines() if line.startswith("Error:")]
     assert len(error_lines) == 1 and ("does not exist" in error_lines[0] or "not a run folder" in error_lines[0])
     assert "Traceback" not in result.output
+
+
+def _empty_run(tmp_path: Path, smoke_run: Path) -> Path:
+    out = tmp_path / "empty"
+    store = open_run(out, load_config("smoke"))
+    store.add_condition("memory+astar", "memory", "astar", "planner", None)
+    store.close()
+    return out
+
+
+def _run_without_run_json(tmp_path: Path, smoke_run: Path) -> Path:
+    out = tmp_path / "bare"
+    out.mkdir()
+    shutil.copy(smoke_run / "results.sqlite", out / "results.sqlite")
+    return out
+
+
+def _one_estimate_run(tmp_path: Path, smoke_run: Path) -> Path:
+    (tmp_path / "one.toml").write_text("[protocol]\nestimates = 1\n")
+    out = tmp_path / "one"
+    result = CliRunner().invoke(main, ["compare", "--profile", "smoke", "--config", str(tmp_path / "one.toml"),
+                                       "--world-models", "memory", "--planners", "astar", "--no-dqn",
+                                       "--no-report", "--workers", "1", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    return out
+
+
+@pytest.mark.parametrize("make", [_empty_run, _run_without_run_json, _one_estimate_run],
+                         ids=["no-episodes-yet", "no-run-json-or-config-toml", "one-estimate-no-sd"])
+def test_unusual_run_folders_still_get_a_page(make, smoke_run, tmp_path):
+    run = make(tmp_path, smoke_run)
+    _, page = _page(write_report(run).parent)
+    assert "table3-table" in page.ids
+    for src in page.images:
+        assert (run / src).is_file(), src
+    assert (run / LOG_NAME).is_file()
 
 
 # -- the page in a real browser ---------------------------------------------------

@@ -32,7 +32,7 @@ RUN_PROPERTIES: tuple[tuple[str, str, Any], ...] = (
     ("status", "ENUM", None),  # filled from the status enum
     ("steps", "INTEGER", lambda r: r["steps"]),
     ("steps_all", "INTEGER", lambda r: r["steps_all"]),
-    ("path_length", "REAL", lambda r: float(max(len(r["path"]) - 1, 0))),
+    ("path_length", "REAL", lambda r: float(max(r["path_cells"] - 1, 0))),
     ("shortest_path_length", "INTEGER", lambda r: r["shortest"]),
     ("excess_path_length", "INTEGER", lambda r: r["excess"]),
     ("randomness", "REAL", lambda r: r["randomness"]),

@@ -9,6 +9,7 @@ worldmodel-eval.json are optional extras.
 from __future__ import annotations
 
 import json
+import sqlite3
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -17,6 +18,7 @@ from prism_plan.config import Config
 from prism_plan.metrics import level_key, summarise
 from prism_plan.reporting.paper_values import PAPER_NAMES
 from prism_plan.runs import CONFIG_NAME, RUN_INFO_NAME, require_run
+from prism_plan.store import DB_NAME, EPISODE_COLUMNS
 
 WORLDMODEL_EVAL_NAME = "worldmodel-eval.json"
 
@@ -29,7 +31,8 @@ class RunData:
     config: Config
     #: Rows of the conditions table, paper conditions first (in the paper's order).
     conditions: list[dict[str, Any]]
-    #: Every episode row, as ResultsStore.episodes() yields them.
+    #: Every episode row, as ResultsStore.episodes() yields them but with "path_cells"
+    #: (the path's length in cells) instead of the path: see :func:`read_episodes`.
     rows: list[dict[str, Any]]
     #: metrics.summarise(rows, cap): {condition: {"overall", "by_randomness", ...}}.
     summary: dict[str, Any]
@@ -65,15 +68,52 @@ def _read_json(path: Path) -> dict[str, Any] | None:
     return data if isinstance(data, dict) else None
 
 
+def read_episodes(db_path: Path) -> list[dict[str, Any]]:
+    """Every episode row without decoding its path (the bulk of the database).
+
+    ResultsStore.episodes() decodes each row's JSON path; a report needs only the
+    path's length for all rows and the path itself for the few episodes it draws
+    (:func:`episode_path`), which makes reading a paper-size run several times faster.
+    """
+    columns = [c for c in EPISODE_COLUMNS if c != "path"]
+    con = sqlite3.connect(db_path)
+    try:
+        cursor = con.execute(f"SELECT {', '.join(columns)}, json_array_length(path) FROM episodes "
+                             "ORDER BY condition, estimate, randomness, episode")
+        rows = []
+        for values in cursor:
+            row = dict(zip(columns, values))
+            row["path_cells"] = values[-1]
+            row["success"] = bool(row["success"])
+            reasons = row["failure_reasons"]
+            row["failure_reasons"] = {} if reasons == "{}" else json.loads(reasons)
+            rows.append(row)
+    finally:
+        con.close()
+    return rows
+
+
+def episode_path(run: RunData, row: dict[str, Any]) -> list[list[int]]:
+    """One stored episode's path, [[row, col], ...] from the start."""
+    con = sqlite3.connect(run.run_dir / DB_NAME)
+    try:
+        found = con.execute("SELECT path FROM episodes WHERE condition = ? AND estimate = ? AND randomness = ? "
+                            "AND episode = ?", (row["condition"], row["estimate"], row["randomness"],
+                                                row["episode"])).fetchone()
+    finally:
+        con.close()
+    return json.loads(found[0]) if found else []
+
+
 def load_run(run_dir: Path) -> RunData:
     """Read a run folder (RunFolderError if it is not one)."""
     run_dir = Path(run_dir)
     store, config = require_run(run_dir)
     try:
         table = store.conditions()
-        rows = list(store.episodes())
     finally:
         store.close()
+    rows = read_episodes(run_dir / DB_NAME)
     known = {c["condition"] for c in table}
     # Episodes of a condition missing from the conditions table still count.
     for cond in dict.fromkeys(r["condition"] for r in rows):

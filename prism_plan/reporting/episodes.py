@@ -17,12 +17,12 @@ from typing import Any
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import LineCollection
-from matplotlib.colors import BoundaryNorm, LinearSegmentedColormap, ListedColormap, Normalize
+from matplotlib.colors import LinearSegmentedColormap, Normalize, to_rgb
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from prism_plan.harness import Condition, replay
-from prism_plan.reporting.data import RunData, label
+from prism_plan.reporting.data import RunData, episode_path, label
 from prism_plan.reporting.figures import DPI, save
 from prism_plan.seeds import rng
 from prism_plan.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
@@ -30,16 +30,16 @@ from prism_plan.worlds import generate_world
 
 PER_CONDITION = 2
 #: At most this many episodes are drawn in one report (keeps generation fast).
-MAX_EPISODES = 24
+MAX_EPISODES = 16
 #: Seconds of replay allowed per report, and per episode (judged by its stored wall time).
 REPLAY_BUDGET_S = 8.0
 REPLAY_EPISODE_MAX_S = 1.0
 
 _TILES = ((UNKNOWN, "unknown", "#c4c4c4"), (EMPTY, "empty", "#ffffff"), (WALL, "wall", "#2f2f2f"),
           (SLIPPERY, "slippery", "#8fc1e3"), (GOAL, "goal", "#f2b705"))
-_CMAP = ListedColormap([c for _, _, c in _TILES])
 _PATH_CMAP = LinearSegmentedColormap.from_list("path", ["#ff9a8a", "#7f0000"])
-_NORM = BoundaryNorm([t - 0.5 for t, _, _ in _TILES] + [_TILES[-1][0] + 0.5], _CMAP.N)
+#: RGB of each tile code, indexed by code - UNKNOWN.
+_RGB = np.asarray([to_rgb(c) for _, _, c in _TILES])
 
 
 def pick(rows: list[dict[str, Any]], n: int = PER_CONDITION) -> list[dict[str, Any]]:
@@ -66,29 +66,8 @@ def pick(rows: list[dict[str, Any]], n: int = PER_CONDITION) -> list[dict[str, A
     return chosen[:n]
 
 
-def _draw(ax: Any, tiles: np.ndarray | None, title: str, world: Any, path: list | None = None) -> None:
-    ax.set_xticks([])
-    ax.set_yticks([])
-    ax.set_title(title, fontsize=8)
-    if tiles is None:
-        ax.set_facecolor("#f4f4f4")
-        ax.text(0.5, 0.5, "not available", ha="center", va="center", fontsize=8, transform=ax.transAxes)
-        return
-    h, w = tiles.shape
-    ax.imshow(tiles, cmap=_CMAP, norm=_NORM, interpolation="nearest")
-    # Cell borders as two line collections: far cheaper to draw than minor-tick grids.
-    ax.hlines(np.arange(-0.5, h, 1), -0.5, w - 0.5, color="#999999", linewidth=0.3)
-    ax.vlines(np.arange(-0.5, w, 1), -0.5, h - 0.5, color="#999999", linewidth=0.3)
-    if path:
-        # Colour runs from light (first moves) to dark (last moves), so revisits stay readable.
-        pts = np.asarray([(c, r) for r, c in path], dtype=float)
-        if len(pts) > 1:
-            segs = np.stack([pts[:-1], pts[1:]], axis=1)
-            ax.add_collection(LineCollection(segs, cmap=_PATH_CMAP, norm=Normalize(0, len(segs)),
-                                             array=np.arange(len(segs)), linewidths=2.0, capstyle="round"))
-        ax.plot(pts[-1, 0], pts[-1, 1], "X", color="#7f0000", markersize=7)
-    ax.plot(world.start[1], world.start[0], "o", color="#2ca02c", markersize=7, markeredgecolor="black")
-    ax.plot(world.goal[1], world.goal[0], "*", color="black", markersize=9, markerfacecolor="none")
+def _rgb(tiles: np.ndarray) -> np.ndarray:
+    return _RGB[np.clip(tiles, UNKNOWN, GOAL) - UNKNOWN]
 
 
 def _condition(row: dict[str, Any]) -> Condition:
@@ -96,50 +75,98 @@ def _condition(row: dict[str, Any]) -> Condition:
                      row["world_model_estimate"])
 
 
+def _replay(run: RunData, cond: dict[str, Any], row: dict[str, Any], path: list,
+            budget: dict[str, float]) -> tuple[Any, Any, Any, str]:
+    """(world, memory, hypothesis, note): replayed when the budget allows, else the world alone."""
+    world, memory, hypothesis, note = None, None, None, ""
+    if row["wall_time_s"] <= REPLAY_EPISODE_MAX_S and budget["left"] > 0:
+        t0 = time.perf_counter()
+        try:
+            world, result = replay(run.config, _condition(cond), row["estimate"], row["randomness"],
+                                   row["episode"])
+            memory, hypothesis = result.last_memory, result.last_hypothesis
+            if [list(p) for p in result.path] != [list(p) for p in path]:
+                note = "the replay's path differs from the stored one (stored path drawn)"
+        except Exception as exc:  # noqa: BLE001 - a plug-in may be gone or broken; still draw
+            first = str(exc).splitlines()[0] if str(exc) else ""
+            note = f"not replayed ({type(exc).__name__}: {first})"
+        budget["left"] -= time.perf_counter() - t0
+    else:
+        note = "not replayed (episode too slow for the report's time budget)"
+    if world is None:
+        world = generate_world(run.config.world.size, row["randomness"], rng(row["world_seed"]),
+                               run.config.world)
+    return world, memory, hypothesis, note
+
+
 def draw_condition(run: RunData, cond: dict[str, Any], rows: list[dict[str, Any]], out_dir: Path,
                    name: str, budget: dict[str, float]) -> dict[str, Any]:
-    """One figure for one condition: a row of four panels per chosen episode."""
-    # A fixed layout (no tight/constrained layout pass): these figures are the report's bulk.
-    row_h, legend_h, width = 2.75, 0.35, 9.2
-    height = row_h * len(rows) + legend_h
-    fig = Figure(figsize=(width, height), dpi=DPI)
+    """One figure per condition, a row of four panels per episode, all in one axes.
+
+    One axes in cell units (panels placed with imshow extents) draws several times
+    faster than sixteen small axes, and these pictures are most of a report's work.
+    """
+    h = w = run.config.world.size
+    gap, head = 0.18 * w, 0.30 * h  # between panels; above each row (episode and panel titles)
+    block = h + head
+    width_cells, height_cells = 4 * w + 3 * gap, block * len(rows)
+    cell_in = 2.0 / max(h, w)
+    legend_in, margin = 0.4, 0.2
+    fig = Figure(figsize=(width_cells * cell_in + 2 * margin, height_cells * cell_in + legend_in + 0.05),
+                 dpi=DPI)
     FigureCanvasAgg(fig)
+    fw, fh = fig.get_size_inches()
+    ax = fig.add_axes((margin / fw, legend_in / fh, width_cells * cell_in / fw, height_cells * cell_in / fh))
+    ax.set_xlim(-0.5, width_cells - 0.5)
+    ax.set_ylim(height_cells - 0.5, -0.5)
+    ax.set_axis_off()
+    grid_segments, starts, goals = [], [], []
     notes = []
     for i, row in enumerate(rows):
-        world, memory, hypothesis = None, None, None
-        note = ""
-        if row["wall_time_s"] <= REPLAY_EPISODE_MAX_S and budget["left"] > 0:
-            t0 = time.perf_counter()
-            try:
-                world, result = replay(run.config, _condition(cond), row["estimate"], row["randomness"],
-                                       row["episode"])
-                memory, hypothesis = result.last_memory, result.last_hypothesis
-                if [list(p) for p in result.path] != [list(p) for p in row["path"]]:
-                    note = "the replay's path differs from the stored one (stored path drawn)"
-            except Exception as exc:  # noqa: BLE001 - a plug-in may be gone or broken; still draw
-                first = str(exc).splitlines()[0] if str(exc) else ""
-                note = f"not replayed ({type(exc).__name__}: {first})"
-            budget["left"] -= time.perf_counter() - t0
-        else:
-            note = "not replayed (episode too slow for the report's time budget)"
-        if world is None:
-            world = generate_world(run.config.world.size, row["randomness"], rng(row["world_seed"]),
-                                   run.config.world)
+        path = episode_path(run, row)
+        world, memory, hypothesis, note = _replay(run, cond, row, path, budget)
+        top = i * block + head
         outcome = (f"reached the goal in {row['steps']} steps (shortest {row['shortest']})" if row["success"]
-                   else f"failed after {row['steps']} steps ({(row['terminated'] or 'step cap').replace('-', ' ')})")
-        top = height - i * row_h  # inches from the bottom
-        fig.text(0.012, (top - 0.12) / height, f"randomness {row['randomness']:.2f}, estimate "
-                 f"{row['estimate'] + 1}, episode {row['episode']}: {outcome}", fontsize=9, weight="bold",
-                 va="top")
+                   else f"failed after {row['steps']} steps "
+                        f"({(row['terminated'] or 'step cap').replace('-', ' ')})")
+        ax.text(-0.5, i * block + 0.1, f"randomness {row['randomness']:.2f}, estimate "
+                f"{row['estimate'] + 1}, episode {row['episode']}: {outcome}", fontsize=9, weight="bold",
+                va="top", ha="left")
         panels = ((world.tiles, "true map"), (memory, "memory at the end"),
                   (hypothesis, "world model's hypothesis, overlaid"), (world.tiles, "path taken"))
-        size = 2.0  # panel side, inches
         for j, (tiles, title) in enumerate(panels):
-            ax = fig.add_axes(((0.12 + j * (size + 0.3)) / width, (top - 0.55 - size) / height,
-                               size / width, size / height))
-            _draw(ax, tiles, title, world, row["path"] if j == 3 else None)
+            left = j * (w + gap)
+            extent = (left - 0.5, left + w - 0.5, top + h - 0.5, top - 0.5)
+            ax.text(left + w / 2 - 0.5, top - 0.7, title, fontsize=8, ha="center", va="bottom")
+            if tiles is None:
+                ax.imshow(np.full((1, 1, 3), 0.955), extent=extent, interpolation="nearest")
+                ax.text(left + w / 2 - 0.5, top + h / 2 - 0.5, "not available", fontsize=8,
+                        ha="center", va="center")
+            else:
+                ax.imshow(_rgb(tiles), extent=extent, interpolation="nearest")
+                for k in range(h + 1):
+                    grid_segments.append(((left - 0.5, top + k - 0.5), (left + w - 0.5, top + k - 0.5)))
+                for k in range(w + 1):
+                    grid_segments.append(((left + k - 0.5, top - 0.5), (left + k - 0.5, top + h - 0.5)))
+            starts.append((left + world.start[1], top + world.start[0]))
+            goals.append((left + world.goal[1], top + world.goal[0]))
+            if j == 3 and path:
+                # Colour runs from light (first moves) to dark (last moves), so revisits stay readable.
+                pts = np.asarray([(left + c, top + r) for r, c in path], dtype=float)
+                if len(pts) > 1:
+                    segs = np.stack([pts[:-1], pts[1:]], axis=1)
+                    ax.add_collection(LineCollection(
+                        segs, cmap=_PATH_CMAP, norm=Normalize(0, len(segs)), array=np.arange(len(segs)),
+                        linewidths=2.0, capstyle="round", zorder=3))
+                ax.plot(pts[-1, 0], pts[-1, 1], "X", color="#7f0000", markersize=7, zorder=4)
         notes.append({"episode": row["episode"], "randomness": f"{row['randomness']:.2f}",
                       "estimate": row["estimate"] + 1, "success": row["success"], "note": note})
+    ax.add_collection(LineCollection(grid_segments, colors="#999999", linewidths=0.3, zorder=2))
+    starts_a, goals_a = np.asarray(starts), np.asarray(goals)
+    ax.plot(starts_a[:, 0], starts_a[:, 1], "o", color="#2ca02c", markersize=7, markeredgecolor="black",
+            linestyle="none", zorder=5)
+    ax.plot(goals_a[:, 0], goals_a[:, 1], "*", color="black", markersize=9, markerfacecolor="none",
+            linestyle="none", zorder=5)
     fig.legend(handles=[Patch(facecolor=c, edgecolor="#777", label=n) for _, n, c in _TILES],
                loc="lower center", ncol=5, fontsize=8, frameon=False, bbox_to_anchor=(0.5, 0.0))
     return {"label": label(cond["condition"]), "file": save(fig, out_dir, name, tight=False), "episodes": notes}

@@ -43,7 +43,9 @@ def new_figure(width: float = 8.6, height: float = 4.3) -> tuple[Figure, Any]:
 
 def save(fig: Figure, out_dir: Path, name: str, tight: bool = True) -> str:
     out_dir.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_dir / name, dpi=DPI, bbox_inches="tight" if tight else None)
+    # Light PNG compression: a third of the save time for ~20 % larger files.
+    fig.savefig(out_dir / name, dpi=DPI, bbox_inches="tight" if tight else None,
+                pil_kwargs={"compress_level": 2})
     return f"{out_dir.name}/{name}"
 
 
@@ -53,7 +55,8 @@ def _legend(ax: Any, with_paper: bool) -> None:
         handles += [Line2D([], [], color="0.3", marker="o", linestyle="-"),
                     Line2D([], [], color="0.3", marker="o", markerfacecolor="white", linestyle="--")]
         labels += ["ours (mean ± SD across estimates)", "paper (Table 1)"]
-    ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    if handles:
+        ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
 
 
 def level_plot(run: RunData, metric: str, ylabel: str, out_dir: Path, name: str) -> str:
@@ -143,7 +146,7 @@ def solve_curve_plot(run: RunData, out_dir: Path, name: str) -> str:
     ax.set_ylabel("episodes solved in ≤ t steps (%)")
     ax.set_ylim(-2, 102)
     ax.grid(alpha=0.3)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    _legend(ax, with_paper=False)
     return save(fig, out_dir, name)
 
 
