@@ -144,15 +144,20 @@ def evaluate_model(model, snaps: Snapshots, samples: int = 10, seed: int = 0,
                    chunk: int = 1000) -> dict[str, float]:
     """Every metric of one GAN world model (``model.sample_probs``) on ``snaps``."""
     gen = torch.Generator().manual_seed(derive_seed(seed, WORLDMODEL_EVAL, "noise"))
-    firsts, means = [], []
+    firsts, means, seconds = [], [], []
     for s in range(0, len(snaps.memory), chunk):
         probs = model.sample_probs(snaps.memory[s:s + chunk], snaps.observation[s:s + chunk], gen, samples)
         firsts.append(probs[0].numpy()); means.append(probs.mean(0).numpy())
+        seconds.append(probs[min(1, samples - 1)].numpy().argmax(1))
     first, mean = np.concatenate(firsts), np.concatenate(means)
     pred = decode_classes(first.argmax(1))
+    unknown = snaps.memory == UNKNOWN
+    # Diagnostics: how often the always-zero fifth channel wins, and how much two noise draws differ.
+    diag = {"fifth_channel_argmax": 100.0 * float(np.mean(first.argmax(1)[unknown] == NUM_CHANNELS - 1)),
+            "sample_disagreement": 100.0 * float(np.mean((first.argmax(1) != np.concatenate(seconds))[unknown]))}
     out = map_metrics(pred, snaps) | goal_metrics(first[:, GOAL], snaps) | probability_metrics(mean, snaps)
     g10 = goal_metrics(mean[:, GOAL], snaps)
-    out |= {"goal_top1_mean10": g10["goal_top1"], "goal_error_mean10": g10["goal_error"]}
+    out |= {"goal_top1_mean10": g10["goal_top1"], "goal_error_mean10": g10["goal_error"]} | diag
     out["by_budget"] = {str(b): map_metrics(pred[snaps.budget == b], _subset(snaps, snaps.budget == b))
                         | goal_metrics(first[snaps.budget == b, GOAL], _subset(snaps, snaps.budget == b))
                         for b in sorted(set(snaps.budget.tolist()))}
