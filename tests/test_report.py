@@ -219,6 +219,20 @@ def test_report_command_refuses_what_is_not_a_run_folder(make, tmp_path):
     assert "Traceback" not in result.output
 
 
+@pytest.mark.parametrize("values, shown", [
+    ({"unknown_cell_accuracy": 0.7, "goal_top1": 0.005}, ("70.00", "0.50")),  # fractions -> percent
+    ({"unknown_cell_accuracy": 70.0, "goal_top1": 0.5}, ("70.00", "0.50")),  # percent stays percent
+], ids=["fractions", "percent"])
+def test_table_2_reads_fractions_and_percentages(values, shown):
+    from types import SimpleNamespace
+
+    from prism_plan.reporting.tables import table2
+
+    t = table2(SimpleNamespace(worldmodel_eval={"checkpoints": {"gan-1": values}, "mean": values, "sd": {}}))
+    cells = t["checkpoints"][0]["cells"]
+    assert (cells[0], cells[4]) == shown
+
+
 def _empty_run(tmp_path: Path, smoke_run: Path) -> Path:
     out = tmp_path / "empty"
     store = open_run(out, load_config("smoke"))
@@ -317,3 +331,51 @@ def test_the_report_renders_in_headless_chromium(browser, rich_run, tmp_path):
     shot.parent.mkdir(parents=True, exist_ok=True)
     assert browser.save_screenshot(str(shot))
     assert shot.stat().st_size > 10_000
+
+
+# -- speed ------------------------------------------------------------------------
+
+@pytest.mark.benchmark
+def test_benchmark_report_of_a_paper_size_run(smoke_run, tmp_path):
+    """write_report on 10 conditions x 5 estimates x 5 levels x 200 episodes (50,000 rows),
+    against the baseline of reading those rows and summarising them (what compare does
+    for summary.json), in the same process.  Run with: pytest -m benchmark -k report -s"""
+    import time
+
+    from prism_plan.seeds import world_seed
+
+    out = tmp_path / "paper-size"
+    out.mkdir()
+    shutil.copy(smoke_run / "config.toml", out / "config.toml")
+    shutil.copy(smoke_run / "run.json", out / "run.json")
+    store, config = require_run(smoke_run)
+    templates = {}
+    for r in store.episodes():
+        templates.setdefault((r["condition"], r["randomness"]), []).append(r)
+    store.close()
+    big = open_run(out, load_config("smoke", overrides={"protocol": {"estimates": 5, "episodes_per_level": 200}}))
+    names = ["memory+astar", "centre-prior+astar"] + [f"wm{i}+astar" for i in range(8)]
+    for k, name in enumerate(names):
+        big.add_condition(name, name.split("+")[0], "astar", "planner", None)
+        source = names[k % 2]
+        rows = []
+        for (cond, level), pool in templates.items():
+            if cond != source:
+                continue
+            for estimate in range(5):
+                for episode in range(200):
+                    rows.append(dict(pool[episode % len(pool)], condition=name, estimate=estimate,
+                                     episode=episode, world_seed=world_seed(0, level, episode)))
+        big.write_episodes(rows)
+    big.close()
+
+    t0 = time.perf_counter()
+    with ResultsStore.open_existing(out / "results.sqlite") as s:
+        summarise(s.episodes(), config.navigation.max_steps)
+    baseline = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    write_report(out)
+    report = time.perf_counter() - t0
+    print(f"\nreport of 50,000 episodes: {report:.2f} s; read + summarise baseline {baseline:.2f} s; "
+          f"ratio {report / baseline:.1f}")
+    assert report / baseline < 15

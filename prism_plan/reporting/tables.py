@@ -85,16 +85,33 @@ def table1(run: RunData) -> list[dict[str, Any]]:
 TABLE1_HEADINGS = tuple(paper.METRIC_NAMES[m] for m in METRICS)
 
 
-def _as_percent(key: str, value: float | None, units: Any) -> float | None:
+def _percent_file(data: dict[str, Any]) -> bool:
+    """Whether a worldmodel-eval.json holds percentages: its "units" hint, else any value above 1."""
+    units = data.get("units")
+    if isinstance(units, str):
+        return not units.lower().startswith("frac")
+    if isinstance(units, dict) and units:
+        return not any(str(u).lower().startswith("frac") for u in units.values())
+    for section in ("checkpoints", "baselines"):
+        for metrics in (data.get(section) or {}).values():
+            for key, (_, is_percent) in paper.TABLE2_METRICS.items():
+                v = metrics.get(key) if isinstance(metrics, dict) else None
+                if is_percent and isinstance(v, (int, float)) and v > 1.0:
+                    return True
+    for key, (_, is_percent) in paper.TABLE2_METRICS.items():
+        v = (data.get("mean") or {}).get(key)
+        if is_percent and isinstance(v, (int, float)) and v > 1.0:
+            return True
+    return False
+
+
+def _as_percent(key: str, value: Any, percent_file: bool) -> float | None:
     """Accuracy-like values in percent, whichever unit the evaluation file used."""
-    if value is None or not isinstance(value, (int, float)):
+    if value is None or isinstance(value, bool) or not isinstance(value, (int, float)):
         return None
-    if not paper.TABLE2_METRICS[key][1]:
+    if not paper.TABLE2_METRICS[key][1] or percent_file:
         return float(value)
-    unit = units.get(key) if isinstance(units, dict) else units
-    if isinstance(unit, str):
-        return float(value) * (100.0 if unit.lower().startswith("frac") else 1.0)
-    return float(value) * 100.0 if abs(value) <= 1.0 else float(value)
+    return 100.0 * float(value)
 
 
 _T2_DIGITS = {"macro_iou": 3, "brier": 3, "ece": 3}
@@ -105,7 +122,7 @@ def table2(run: RunData) -> dict[str, Any] | None:
     data = run.worldmodel_eval
     if not data:
         return None
-    units = data.get("units")
+    units = _percent_file(data)
     keys = list(paper.TABLE2_METRICS)
 
     def values(metrics: dict[str, Any]) -> list[str]:
@@ -124,7 +141,9 @@ def table2(run: RunData) -> dict[str, Any] | None:
     published = [{"name": f"GAN Checkpoint {i + 1}", "cells": [
         fmt(v, None, _T2_DIGITS.get(k, 2)) for k, v in m.items()]}
         for i, m in enumerate(paper.TABLE2_CHECKPOINTS.values())]
-    return {"headings": [paper.TABLE2_METRICS[k][0] for k in keys], "checkpoints": ours,
+    cfg = data.get("config") if isinstance(data.get("config"), dict) else {}
+    info = ", ".join(f"{k} {cfg[k]}" for k in ("worlds", "snapshots", "budgets", "samples") if k in cfg)
+    return {"headings": [paper.TABLE2_METRICS[k][0] for k in keys], "checkpoints": ours, "info": info,
             "mean": mean_row, "baselines": baselines, "paper": published}
 
 
