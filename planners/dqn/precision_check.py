@@ -70,16 +70,52 @@ def check(input_kind: str, seed: int, episodes: int, ck_dir: Path, state_dir: Pa
             "action_agreement": agree, "same_episodes": same_outcome, "episodes": episodes}
 
 
+def bf16_drift(input_kind: str, seed: int, updates: int, state_dir: Path) -> dict:
+    """From one saved training state, run ``updates`` identical updates in fp32 and in bf16."""
+    from dataclasses import replace
+
+    from planners.dqn.network import encode_states
+    from planners.dqn.trainer import DQNTrainer
+
+    config = load_config("paper")
+    state = load_training_state(state_path(state_dir, input_kind, seed))
+    runs = {}
+    for bf16 in (False, True):
+        tr = DQNTrainer(replace(config.dqn, bf16=bf16), input_kind, seed)
+        tr.load_state_dict(dict(state, identity=tr.identity()))
+        for _ in range(updates):
+            tr.update()
+        runs[bf16] = tr
+    b = runs[False].buffer
+    with torch.inference_mode():
+        x = encode_states(torch.from_numpy(b.tiles[: b.size]), torch.from_numpy(b.pos[: b.size]))
+        q32, q16 = runs[False].online(x), runs[True].online(x)
+    return {"checkpoint": f"{input_kind}-seed-{seed}", "updates": updates,
+            "q_mean_abs": q32.abs().mean().item(), "q_max_abs_diff": (q32 - q16).abs().max().item(),
+            "q_mean_abs_diff": (q32 - q16).abs().mean().item(),
+            "action_agreement": (q32.argmax(1) == q16.argmax(1)).float().mean().item()}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--checkpoints", default=str(DEFAULT_DIR))
     parser.add_argument("--state-dir", default=str(DEFAULT_STATE_DIR))
+    parser.add_argument("--bf16-updates", type=int, default=0,
+                        help="Also compare N fp32 vs bf16 updates from each saved training state.")
     args = parser.parse_args()
     torch.set_num_threads(1)
+    if args.bf16_updates:
+        for input_kind in ("memory", "no-memory"):
+            if state_path(args.state_dir, input_kind, 1).is_file():
+                r = bf16_drift(input_kind, 1, args.bf16_updates, Path(args.state_dir))
+                print(f"{r['checkpoint']:18s} {r['updates']} updates fp32 vs bf16: mean |Q| "
+                      f"{r['q_mean_abs']:.3f}, mean |dQ| {r['q_mean_abs_diff']:.4f}, max |dQ| "
+                      f"{r['q_max_abs_diff']:.4f}, greedy-action agreement "
+                      f"{100 * r['action_agreement']:.2f}% over the replay buffer")
     for input_kind in ("memory", "no-memory"):
         for seed in range(1, 6):
-            if not state_path(args.state_dir, input_kind, seed).is_file():
+            if args.episodes < 1 or not state_path(args.state_dir, input_kind, seed).is_file():
                 continue
             r = check(input_kind, seed, args.episodes, Path(args.checkpoints), Path(args.state_dir))
             print(f"{r['checkpoint']:18s} states {r['states']:6d}  fp16/fp32 greedy-action agreement "

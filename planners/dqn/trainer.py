@@ -32,6 +32,8 @@ from planners.dqn.env import NavigationEnv
 from planners.dqn.network import INPUTS, QNetwork, encode_states
 from planners.dqn.replay import ReplayBuffer
 
+#: DQNConfig fields that do not change what is learned (a run may resume with other values).
+NOT_LEARNING = ("episodes", "checkpoint_every", "checkpoint_dir")
 CURVE_KEYS = ("episode", "return", "success", "steps", "epsilon", "loss")
 
 
@@ -185,7 +187,7 @@ class DQNTrainer:
     # -- resumable state --------------------------------------------------------------------
     def identity(self) -> dict[str, Any]:
         """What a training state must match to be resumed by this trainer."""
-        learning = {k: v for k, v in asdict(self.cfg).items() if k not in ("episodes", "checkpoint_every")}
+        learning = {k: v for k, v in asdict(self.cfg).items() if k not in NOT_LEARNING}
         return {"input": self.input_kind, "seed": self.seed, "base_seed": self.base_seed,
                 "dqn": _plain(learning), "world": asdict(self.world_cfg), "sensors": asdict(self.sensors)}
 

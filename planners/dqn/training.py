@@ -128,3 +128,30 @@ def train_checkpoints(config: Config, inputs: Sequence[str], seeds: Sequence[int
             save_checkpoint(p, tr.online, checkpoint_meta(tr), dtype=dtype)
         paths.append(p)
     return paths
+
+
+def missing_checkpoints(config: Config, inputs: Sequence[str], seeds: Sequence[int],
+                        out_dir: str | Path | None = None) -> list[tuple[str, int]]:
+    """The (input, seed) checkpoints that are absent from ``out_dir`` (default: the policies' folder)."""
+    directory = Path(out_dir or config.dqn.checkpoint_dir or DEFAULT_DIR)
+    return [(i, s) for i in inputs for s in seeds if not checkpoint_path(directory, i, s).is_file()]
+
+
+def estimate_training_seconds(config: Config, checkpoints: int, probe_s: float = 3.0) -> float:
+    """Wall time to train ``checkpoints`` checkpoints here, from a short timed probe of updates.
+
+    Assumes every episode runs to the step cap (early in training nearly all do).
+    """
+    cfg = config.dqn
+    tr = DQNTrainer(cfg, "memory", 1, base_seed=config.protocol.seed, world=config.world,
+                    sensors=config.sensors)
+    t0 = time.perf_counter()
+    tr.train(until=1)  # fills a little replay
+    per_episode_env = (time.perf_counter() - t0) / max(tr.env_steps, 1)
+    t0, n = time.perf_counter(), 0
+    while time.perf_counter() - t0 < probe_s:
+        tr.update()
+        n += 1
+    per_update = (time.perf_counter() - t0) / n
+    steps = cfg.episodes * cfg.max_steps
+    return checkpoints * steps * (per_episode_env + per_update / cfg.train_freq)
