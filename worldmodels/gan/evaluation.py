@@ -154,7 +154,9 @@ def evaluate_model(model, snaps: Snapshots, samples: int = 10, seed: int = 0,
     unknown = snaps.memory == UNKNOWN
     # Diagnostics: how often the always-zero fifth channel wins, and how much two noise draws differ.
     diag = {"fifth_channel_argmax": 100.0 * float(np.mean(first.argmax(1)[unknown] == NUM_CHANNELS - 1)),
-            "sample_disagreement": 100.0 * float(np.mean((first.argmax(1) != np.concatenate(seconds))[unknown]))}
+            "sample_disagreement": 100.0 * float(np.mean((first.argmax(1) != np.concatenate(seconds))[unknown])),
+            # Alternative readings of the metric definitions, for the gap investigation.
+            "unknown_cell_accuracy_mean10": map_metrics(decode_classes(mean.argmax(1)), snaps)["unknown_cell_accuracy"]}
     out = map_metrics(pred, snaps) | goal_metrics(first[:, GOAL], snaps) | probability_metrics(mean, snaps)
     g10 = goal_metrics(mean[:, GOAL], snaps)
     out |= {"goal_top1_mean10": g10["goal_top1"], "goal_error_mean10": g10["goal_error"]} | diag

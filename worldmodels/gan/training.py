@@ -184,16 +184,17 @@ class EnsembleTrainer(_TrainerBase):
         cfg, k_n = self.cfg, len(self.seeds)
         data = self._datasets(epoch)
         n, bsz = data[0].n, cfg.batch_size
-        X = torch.stack([d.x for d in data])
-        T = torch.stack([d.t for d in data])
-        KN = torch.stack([d.known for d in data])
-        GK = torch.stack([d.goal_known for d in data])
-        R = torch.stack([d.real for d in data])
         d_in = self.in_channels * self.hw
         pad = UNKNOWN_CHANNEL * self.hw            # an always-zero input of seed 0: never active
-        if self.sparse:
+        if getattr(self, "_stacked_for", None) is not data:   # restack only after a refresh
             length = max(d.length for d in data)
-            A = torch.stack([d.stacked_active(i, d_in, length, pad) for i, d in enumerate(data)])
+            self._stacked = (None if self.sparse else torch.stack([d.x for d in data]),
+                             torch.stack([d.t for d in data]), torch.stack([d.known for d in data]),
+                             torch.stack([d.goal_known for d in data]), torch.stack([d.real for d in data]),
+                             torch.stack([d.stacked_active(i, d_in, length, pad) for i, d in enumerate(data)])
+                             if self.sparse else None)
+            self._stacked_for = data
+        X, T, KN, GK, R, A = self._stacked
 
         def forward(x: Tensor, a: Tensor | None, z: Tensor) -> Tensor:
             if a is None:
@@ -210,7 +211,8 @@ class EnsembleTrainer(_TrainerBase):
         for start in range(0, n, bsz):
             idx = perms_t[:, start:start + bsz]
             b = idx.shape[1]
-            x, t, known, gk = X[rows, idx], T[rows, idx], KN[rows, idx], GK[rows, idx]
+            t, known, gk = T[rows, idx], KN[rows, idx], GK[rows, idx]
+            x = None if self.sparse else X[rows, idx]
             a = A[rows, idx] if self.sparse else None
             d_step = self.batch_counter % cfg.discriminator_every == 0
             draws = [draw_batch(g, cfg, b, d_step, self.map_dim) for g in gens]
