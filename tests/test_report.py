@@ -108,7 +108,7 @@ def _page(run: Path) -> tuple[str, _Page]:
     return html, parser
 
 
-@pytest.mark.parametrize("section", ["table3-table", "table1-table", "diagnostics-table", "conditions-table",
+@pytest.mark.parametrize("section", ["table3-table", "comparisons-table", "table1-table", "diagnostics-table", "conditions-table",
                                      "fig2", "fig4", "fig5", "fig6", "heatmap", "command",
                                      "reproduce-command", "config"])
 def test_the_smoke_report_has_every_section(smoke_run, section):

@@ -16,10 +16,20 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from prism_plan import registry
 from prism_plan.reporting.data import RunData
 from prism_plan.reporting.figures import DPI, save, text
 
 X_KEYS = ("epoch", "episode", "iteration", "update")
+#: Containers whose lists are curves even when short; other plain lists need MIN_PLAIN points.
+CURVE_KEYS = ("history", "curve", "curves", "log", "losses")
+MIN_PLAIN = 10
+#: Sidecar sections that hold settings, not curves.
+SETTING_KEYS = ("config", "settings", "gan", "dqn", "world", "sensors", "navigation", "costs", "protocol",
+                "ompl", "by_budget")
+#: Panels shown first when a sidecar has more series than MAX_PANELS.
+PRIORITY = ("total", "loss", "return", "success", "adv", "d", "recon_unknown", "recon_known", "goal",
+            "steps", "epsilon")
 MAX_PANELS = 6
 PANELS_PER_ROW = 3
 
@@ -48,8 +58,27 @@ def dqn_dir(run: RunData) -> Path | None:
     return base / "checkpoints" / "dqn" if base else None
 
 
+def _plugin(kind: str, name: str) -> Any:
+    try:
+        return registry.load(kind, name)
+    except Exception:  # noqa: BLE001 - a missing or broken plug-in only loses the checkpoint list
+        return None
+
+
 def _uses_gan(world_model: str) -> bool:
+    """Whether a world model loads the GAN generator checkpoints (judged by its plug-in's module)."""
+    cls = _plugin("worldmodel", world_model)
+    if cls is not None:
+        return getattr(cls, "__module__", "").startswith("worldmodels.gan")
     return world_model in ("gan", "no-memory") or world_model.startswith("gan")
+
+
+def _dqn_input(policy: str) -> str | None:
+    """The DQN checkpoint family ("memory", "no-memory") a policy loads, None if not a DQN."""
+    cls = _plugin("policy", policy)
+    if cls is not None:
+        return getattr(cls, "checkpoint_input", None)
+    return (policy[4:] or "memory") if policy.startswith("dqn") else None
 
 
 def used(run: RunData) -> list[dict[str, Any]]:
@@ -69,11 +98,8 @@ def used(run: RunData) -> list[dict[str, Any]]:
                                        "conditions": [], "prefix": "seed-"})
             fam["seeds"].update(ks)
             fam["conditions"].append(cid)
-        if cond["kind"] == "policy" and cond["decision"].startswith("dqn") and dqn_dir(run) is not None:
-            inp = cond["decision"][4:] or "memory"
-            # DQN+GAN runs the memory-DQN checkpoints unless checkpoints of its own exist.
-            candidates = [inp, "memory"] if inp == "gan" else [inp]
-            name = next((c for c in candidates if any(dqn_dir(run).glob(f"{c}-seed-*"))), candidates[0])
+        name = _dqn_input(cond["decision"]) if cond["kind"] == "policy" else None
+        if name and dqn_dir(run) is not None:
             fam = families.setdefault(("DQN", name), {"name": f"DQN ({name} input)", "dir": dqn_dir(run),
                                                       "seeds": set(), "conditions": [],
                                                       "prefix": f"{name}-seed-"})
@@ -100,8 +126,12 @@ def _numeric(values: list[Any]) -> np.ndarray | None:
     return arr if np.isfinite(arr).sum() >= 2 else None
 
 
-def series(data: Any, prefix: str = "", depth: int = 0) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Numeric series in a sidecar: lists of numbers, lists of records, records of lists."""
+def series(data: Any, prefix: str = "", depth: int = 0,
+           in_curve: bool = False) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Numeric series in a sidecar: lists of numbers, lists of records, records of lists.
+
+    Settings sections are skipped, and so are series that never change (e.g. a sample count).
+    """
     found: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     if not isinstance(data, dict) or depth > 2:
         return found
@@ -111,12 +141,12 @@ def series(data: Any, prefix: str = "", depth: int = 0) -> dict[str, tuple[np.nd
         if isinstance(data.get(k), list):
             xs[len(data[k])] = _numeric(data[k])
     for key, value in data.items():
-        if key in X_KEYS or key in ("config", "settings"):
+        if key in X_KEYS or key in SETTING_KEYS:
             continue
         name = f"{prefix}{key}"
         if isinstance(value, list) and len(value) >= 2:
             y = _numeric(value)
-            if y is not None:
+            if y is not None and (in_curve or len(value) >= MIN_PLAIN):
                 x = xs.get(len(value))
                 found[name] = (x if x is not None else np.arange(1, len(value) + 1, dtype=float), y)
             elif all(isinstance(v, dict) for v in value):
@@ -128,11 +158,11 @@ def series(data: Any, prefix: str = "", depth: int = 0) -> dict[str, tuple[np.nd
                         continue
                     y = _numeric([v.get(f) for v in value])
                     if y is not None:
-                        found[f"{prefix}{f}" if key in ("history", "curve", "log") else f"{name}.{f}"] = (x, y)
+                        found[f"{prefix}{f}" if key in CURVE_KEYS else f"{name}.{f}"] = (x, y)
         elif isinstance(value, dict):
-            inner = "" if key in ("history", "curve", "log", "curves") else f"{name}."
-            found.update(series(value, prefix + inner, depth + 1))
-    return found
+            curve = key in CURVE_KEYS
+            found.update(series(value, prefix + ("" if curve else f"{name}."), depth + 1, in_curve or curve))
+    return {k: v for k, v in found.items() if np.nanmax(v[1]) > np.nanmin(v[1])}
 
 
 def facts(data: Any) -> dict[str, str]:
@@ -171,7 +201,8 @@ def curves(run: RunData, out_dir: Path) -> list[dict[str, Any]]:
                 continue
             per_seed[k] = series(data)
             seed_facts[k] = facts(data)
-        names = list(dict.fromkeys(n for s in per_seed.values() for n in s))[:MAX_PANELS]
+        names = list(dict.fromkeys(n for s in per_seed.values() for n in s))
+        names = sorted(names, key=lambda n: PRIORITY.index(n) if n in PRIORITY else len(PRIORITY))[:MAX_PANELS]
         entry = {"name": fam["name"], "file": None, "series": names, "family": fam,
                  "facts": seed_facts, "fact_keys": list(dict.fromkeys(k for f in seed_facts.values() for k in f))}
         if names:

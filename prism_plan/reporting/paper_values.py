@@ -101,6 +101,23 @@ OVERALL_EXCESS: dict[str, tuple[float, float]] = {
 #: Figure 3: linear fit of (DQN+memory - A*+GAN) all-episode steps against randomness.
 FIGURE3 = {"slope": -2.43, "r2": 0.38}
 
+#: Differences of overall condition means quoted in the Results text: (a, b, metric, a - b, where).
+DIFFERENCES: tuple[tuple[str, str, str, float, str], ...] = (
+    ("gan+astar", "memory+astar", "steps_all", -0.85, "Step Efficiency Comparison"),
+    ("no-memory+astar", "gan+astar", "success_rate", -6.88, "Ablation: Role of Memory"),
+    ("no-memory+astar", "gan+astar", "steps_all", 5.45, "Ablation: Role of Memory"),
+    ("dqn-memory", "dqn-no-memory", "success_rate", -1.82, "Ablation: Role of Memory"),
+    ("dqn-memory", "dqn-no-memory", "steps_all", 1.86, "Ablation: Role of Memory"),
+)
+
+#: Matched estimate-by-estimate comparisons quoted in the text: (a, b, metric, a below b, ties, a above b).
+MATCHED: tuple[tuple[str, str, str, int, int, int], ...] = (
+    ("gan+astar", "memory+astar", "steps_all", 5, 0, 0),
+    ("gan+astar", "memory+astar", "success_rate", 0, 1, 4),
+    ("dqn-gan", "dqn-memory", "success_rate", 5, 0, 0),
+    ("dqn-gan", "dqn-memory", "steps_all", 0, 0, 5),
+)
+
 #: Table 2 metric keys (as in worldmodel-eval.json), their headings, and whether they are percentages.
 TABLE2_METRICS: dict[str, tuple[str, bool]] = {
     "unknown_cell_accuracy": ("Unknown-cell accuracy (%)", True),
@@ -140,7 +157,9 @@ def table1(condition: str, randomness: float) -> dict[str, tuple[float, float]] 
 
 
 __all__ = [
+    "DIFFERENCES",
     "FIGURE3",
+    "MATCHED",
     "METRIC_NAMES",
     "OVERALL_EXCESS",
     "PAPER_NAMES",

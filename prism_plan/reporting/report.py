@@ -97,7 +97,7 @@ def context(run: RunData, out: Path) -> dict[str, Any]:
                        for c in run.conditions],
         "table3": tables.table3(run), "table3_headings": tables.TABLE3_HEADINGS,
         "table1": tables.table1(run), "table1_headings": tables.TABLE1_HEADINGS,
-        "table2": tables.table2(run),
+        "table2": tables.table2(run), "comparisons": tables.comparisons(run),
         "figs": figs, "fig3_paper": paper.FIGURE3, "fig3_missing": [label(c) for c in missing_fig3],
         "matrix_world_models": wms, "matrix_planners": pls,
         "policies": [label(c["condition"]) for c in run.conditions if c["kind"] == "policy"],

@@ -165,3 +165,35 @@ def diagnostics(run: RunData) -> list[dict[str, Any]]:
             "wall_ms": f"{1000 * d['wall_time_s'] / max(d['episodes'], 1):.2f}",
         })
     return out
+
+
+_SHORT = {"success_rate": "success (percentage points)", "steps_all": "all-episode steps"}
+
+
+def comparisons(run: RunData) -> list[dict[str, Any]]:
+    """The paper's quoted differences between conditions, ours beside them."""
+    out = []
+    for a, b, metric, published, where in paper.DIFFERENCES:
+        oa, ob = run.overall(a), run.overall(b)
+        what = f"{label(a)} − {label(b)}: {_SHORT[metric]}, overall"
+        if oa and ob and oa[metric]["mean"] is not None and ob[metric]["mean"] is not None:
+            ours = oa[metric]["mean"] - ob[metric]["mean"]
+            out.append({"what": what, "ours": f"{ours:+.2f}", "paper": f"{published:+.2f}",
+                        "delta": f"{ours - published:+.2f}", "where": where})
+        else:
+            out.append({"what": what, "ours": None, "paper": f"{published:+.2f}", "delta": None, "where": where,
+                        "missing": [label(c) for c in (a, b) if not run.overall(c)]})
+    for a, b, metric, below, tied, above in paper.MATCHED:
+        what = f"{label(a)} vs {label(b)}: {_SHORT[metric].split(' (')[0]}, estimate by estimate"
+        pub = f"lower in {below}, tied in {tied}, higher in {above}"
+        ea = {e["estimate"]: e[metric] for e in run.summary.get(a, {}).get("estimates", [])}
+        eb = {e["estimate"]: e[metric] for e in run.summary.get(b, {}).get("estimates", [])}
+        pairs = [(ea[k], eb[k]) for k in sorted(set(ea) & set(eb)) if ea[k] is not None and eb[k] is not None]
+        if pairs:
+            counts = (sum(x < y for x, y in pairs), sum(x == y for x, y in pairs), sum(x > y for x, y in pairs))
+            ours = f"lower in {counts[0]}, tied in {counts[1]}, higher in {counts[2]}"
+            out.append({"what": what, "ours": ours, "paper": pub, "delta": None, "where": "Results"})
+        else:
+            out.append({"what": what, "ours": None, "paper": pub, "delta": None, "where": "Results",
+                        "missing": [label(c) for c in (a, b) if not run.overall(c)]})
+    return out
