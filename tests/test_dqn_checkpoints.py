@@ -35,12 +35,13 @@ def _one_torch_thread():
 
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
-    """Two tiny checkpoints per input, trained once for the module."""
+    """Tiny checkpoints memory-1, memory-2, no-memory-2, trained once for the module."""
     torch.set_num_threads(1)
     root = tmp_path_factory.mktemp("dqn")
     config = load_config("smoke", overrides=SMOKE)
-    train_checkpoints(config, ["memory", "no-memory"], [1, 2], out_dir=root / "ck",
-                      state_dir=root / "state", progress=False)
+    for inputs, seeds in ((["memory"], [1, 2]), (["no-memory"], [2])):
+        train_checkpoints(config, inputs, seeds, out_dir=root / "ck", state_dir=root / "state",
+                          progress=False)
     return root
 
 
@@ -166,3 +167,29 @@ def test_cli_trains_and_rejects_bad_seeds(tmp_path):
     assert (tmp_path / "st" / "no-memory-seed-1.state.pt").is_file()
     bad = runner.invoke(main, ["train", "dqn", "--seeds", "0-x", "--out", str(tmp_path)])
     assert bad.exit_code == 2 and "seeds must" in bad.output
+
+
+def test_dqn_gan_acts_on_the_gan_overlaid_map(trained):
+    """dqn-gan: memory checkpoints fed a GAN world model's map (here an untrained generator)."""
+    from prism_plan.encoding import input_channels
+    from worldmodels.gan.config import GANConfig
+    from worldmodels.gan.model import GANWorldModel
+    from worldmodels.gan.networks import generator_shapes, init_params
+
+    config = load_config("paper", overrides={"dqn": {"checkpoint_dir": str(trained / "ck")}})
+    policy = build_plugin(registry.load("policy", "dqn-gan"), PluginContext(config, estimate=0))
+    assert policy.meta["input"] == "memory" and policy.meta["seed"] == 1
+    params = init_params(generator_shapes(GANConfig(), input_channels(False), 10),
+                         torch.Generator().manual_seed(0))
+    seen = []
+    original = policy.act
+
+    def spy(hypothesis, view):
+        seen.append((hypothesis == -1).sum())
+        return original(hypothesis, view)
+
+    policy.act = spy
+    world = generate_world(10, 1.0, np.random.default_rng(5))
+    result = run_episode(world, GANWorldModel(params), policy, seed=11)
+    assert result.policy_steps == result.steps >= 1
+    assert max(seen) == 0  # the GAN completes the map: no unknown cells reach the policy
