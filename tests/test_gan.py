@@ -241,3 +241,15 @@ def test_a_failed_write_leaves_the_old_file_intact(tmp_path):
         _atomic(target, broken)
     assert target.read_text() == "old"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["seed-1.json"]
+
+
+def test_shipped_checkpoints_load_and_say_how_they_were_made():
+    from worldmodels.gan.checkpoints import SHIPPED_DIR
+    paths = sorted(SHIPPED_DIR.glob("seed-*.safetensors"))
+    if not paths:
+        pytest.skip("no GAN checkpoints shipped yet")
+    assert [p.name for p in paths] == [f"seed-{k}.safetensors" for k in range(1, 6)]
+    for k, path in enumerate(paths, start=1):
+        model = GANWorldModel.load(path)
+        assert model.meta["seed"] == k and model.meta["epochs_done"] >= 1
+        assert len(model.meta["history"]) == model.meta["epochs_done"]
