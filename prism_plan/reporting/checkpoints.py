@@ -162,7 +162,9 @@ def series(data: Any, prefix: str = "", depth: int = 0,
         elif isinstance(value, dict):
             curve = key in CURVE_KEYS
             found.update(series(value, prefix + ("" if curve else f"{name}."), depth + 1, in_curve or curve))
-    return {k: v for k, v in found.items() if np.nanmax(v[1]) > np.nanmin(v[1])}
+    # Sorted by x: parallel training environments finish their episodes out of order.
+    ordered = {k: (x[np.argsort(x, kind="stable")], y[np.argsort(x, kind="stable")]) for k, (x, y) in found.items()}
+    return {k: v for k, v in ordered.items() if np.nanmax(v[1]) > np.nanmin(v[1])}
 
 
 def facts(data: Any) -> dict[str, str]:
@@ -178,8 +180,8 @@ def facts(data: Any) -> dict[str, str]:
 
 
 def _smooth(y: np.ndarray) -> np.ndarray:
-    """A trailing moving average over ~2 % of the curve, skipping missing values."""
-    w = max(len(y) // 50, 1)
+    """A trailing moving average over ~4 % of the curve, skipping missing values."""
+    w = max(len(y) // 25, 1)
     if w == 1:
         return y
     ok = np.isfinite(y)
@@ -208,8 +210,12 @@ def curves(run: RunData, out_dir: Path) -> list[dict[str, Any]]:
         if names:
             cols = min(len(names), PANELS_PER_ROW)
             rows = (len(names) + cols - 1) // cols
-            fig = Figure(figsize=(4.0 * cols, 3.0 * rows), dpi=DPI, layout="constrained")
+            fig = Figure(figsize=(3.8 * cols, 2.8 * rows), dpi=DPI)
             FigureCanvasAgg(fig)
+            # A fixed layout: constrained layout costs more than drawing these curves.
+            height = 2.8 * rows
+            fig.subplots_adjust(left=0.07, right=0.98, bottom=0.5 / height, top=1 - 0.3 / height,
+                                wspace=0.28, hspace=0.45)
             for j, n in enumerate(names):
                 ax = fig.add_subplot(rows, cols, j + 1)
                 for k, s in sorted(per_seed.items()):
@@ -227,7 +233,8 @@ def curves(run: RunData, out_dir: Path) -> list[dict[str, Any]]:
                 ax.set_xlabel("epoch" if fam["name"].startswith("GAN") else "episode", fontsize=8)
                 ax.tick_params(labelsize=8)
                 ax.grid(alpha=0.3)
-                ax.legend(fontsize=7, frameon=False)
-            entry["file"] = save(fig, out_dir, f"training-{i + 1:02d}.png")
+                if j == 0:
+                    ax.legend(fontsize=7, frameon=False)
+            entry["file"] = save(fig, out_dir, f"training-{i + 1:02d}.png", tight=False)
         out.append(entry)
     return out

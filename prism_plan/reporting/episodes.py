@@ -129,6 +129,8 @@ def draw_condition(run: RunData, cond: dict[str, Any], rows: list[dict[str, Any]
         outcome = (f"reached the goal in {row['steps']} steps (shortest {row['shortest']})" if row["success"]
                    else f"failed after {row['steps']} steps "
                         f"({(row['terminated'] or 'step cap').replace('-', ' ')})")
+        if row.get("bumps"):
+            outcome += f", {row['bumps']} bump{'s' if row['bumps'] != 1 else ''} into walls"
         ax.text(-0.5, i * block + 0.1, f"randomness {row['randomness']:.2f}, estimate "
                 f"{row['estimate'] + 1}, episode {row['episode']}: {outcome}", fontsize=9, weight="bold",
                 va="top", ha="left")
