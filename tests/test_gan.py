@@ -253,3 +253,16 @@ def test_shipped_checkpoints_load_and_say_how_they_were_made():
         model = GANWorldModel.load(path)
         assert model.meta["seed"] == k and model.meta["epochs_done"] >= 1
         assert len(model.meta["history"]) == model.meta["epochs_done"]
+
+
+def test_lidar_generator_trains_and_predicts_with_12_channels():
+    from prism_plan.sensing import SensorConfig
+    from worldmodels.gan.evaluation import evaluate_model, make_snapshots
+    sensors = SensorConfig(lidar=True)
+    tr = EnsembleTrainer(dataclasses.replace(TINY, epochs=1), [1], 0, sensors=sensors)
+    tr.train()
+    assert tr.g["w1"].shape == (1, 1200, 128)
+    model = GANWorldModel(tr.generator_params(0), TINY, lidar=True)
+    snaps = make_snapshots(1, (0.5,), 0, sensors=sensors)
+    assert snaps.lidar.shape == (4, 2, 10, 10)
+    assert 0.0 <= evaluate_model(model, snaps, samples=2)["unknown_cell_accuracy"] <= 100.0

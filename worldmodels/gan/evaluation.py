@@ -50,13 +50,14 @@ class Snapshots:
     truth: np.ndarray
     budget: np.ndarray
     level: np.ndarray
+    lidar: np.ndarray | None = None
 
 
 def make_snapshots(worlds_per_level: int, levels: tuple[float, ...], base: int = 0,
                    world: WorldConfig | None = None, sensors: SensorConfig | None = None,
                    budgets: tuple[int, ...] = BUDGETS) -> Snapshots:
     world, sensors = world or WorldConfig(), sensors or SensorConfig()
-    mem, obs, truth, bud, lev = [], [], [], [], []
+    mem, obs, truth, bud, lev, lid = [], [], [], [], [], []
     for level in levels:
         for i in range(worlds_per_level):
             w = generate_world(world.size, level, np.random.default_rng(
@@ -69,14 +70,15 @@ def make_snapshots(worlds_per_level: int, levels: tuple[float, ...], base: int =
             for moves in range(max(budgets) + 1):
                 if moves in budgets:
                     mem.append(memory.tiles.copy()); obs.append(o.tiles.copy())
-                    truth.append(w.tiles); bud.append(moves); lev.append(level)
+                    truth.append(w.tiles); bud.append(moves); lev.append(level); lid.append(o.lidar)
                 explorer.record(pos)
                 nxt = explorer.choose(memory.tiles, pos)
                 if nxt is not None:  # stuck (never on a connected start): later snapshots repeat
                     pos = nxt
                     o = sense(w.tiles, pos, sensors, noise)
                     memory.update(o)
-    return Snapshots(np.stack(mem), np.stack(obs), np.stack(truth), np.array(bud), np.array(lev))
+    return Snapshots(np.stack(mem), np.stack(obs), np.stack(truth), np.array(bud), np.array(lev),
+                     np.stack(lid) if sensors.lidar else None)
 
 
 def _one_hot5(tiles: np.ndarray) -> np.ndarray:
@@ -146,7 +148,8 @@ def evaluate_model(model, snaps: Snapshots, samples: int = 10, seed: int = 0,
     gen = torch.Generator().manual_seed(derive_seed(seed, WORLDMODEL_EVAL, "noise"))
     firsts, means, seconds = [], [], []
     for s in range(0, len(snaps.memory), chunk):
-        probs = model.sample_probs(snaps.memory[s:s + chunk], snaps.observation[s:s + chunk], gen, samples)
+        lidar = None if snaps.lidar is None else snaps.lidar[s:s + chunk]
+        probs = model.sample_probs(snaps.memory[s:s + chunk], snaps.observation[s:s + chunk], gen, samples, lidar)
         firsts.append(probs[0].numpy()); means.append(probs.mean(0).numpy())
         seconds.append(probs[min(1, samples - 1)].numpy().argmax(1))
     first, mean = np.concatenate(firsts), np.concatenate(means)
@@ -167,7 +170,8 @@ def evaluate_model(model, snaps: Snapshots, samples: int = 10, seed: int = 0,
 
 
 def _subset(snaps: Snapshots, sel: np.ndarray) -> Snapshots:
-    return Snapshots(snaps.memory[sel], snaps.observation[sel], snaps.truth[sel], snaps.budget[sel], snaps.level[sel])
+    return Snapshots(snaps.memory[sel], snaps.observation[sel], snaps.truth[sel], snaps.budget[sel], snaps.level[sel],
+                     None if snaps.lidar is None else snaps.lidar[sel])
 
 
 def baselines(snaps: Snapshots) -> dict[str, dict[str, float]]:
