@@ -23,6 +23,7 @@ from prism_plan.runs import open_run, require_run
 from prism_plan.store import ResultsStore
 
 EVIL = "<script>alert(1)</script>"
+MATHTEXT = "odd$\\frac{na$me"
 
 
 def _compare(out: Path) -> None:
@@ -71,6 +72,9 @@ def rich_run(smoke_run, tmp_path_factory) -> Path:
                "dqn-memory")
     store.add_condition(EVIL, EVIL, "astar", "planner", None)
     _copy_rows(store, rows, EVIL)
+    # '$' starts matplotlib mathtext; an unbalanced formula would fail the figures.
+    store.add_condition(MATHTEXT, "memory", MATHTEXT, "planner", None)
+    _copy_rows(store, other, MATHTEXT)
     store.close()
     (out / "worldmodel-eval.json").write_text(json.dumps({
         "checkpoints": {"gan-1": {"unknown_cell_accuracy": 0.7, "macro_iou": 0.3, "wall_precision": 0.75,
@@ -153,6 +157,7 @@ def test_a_hostile_plugin_name_is_text_not_markup(rich_run):
     assert EVIL not in html
     assert "&lt;script&gt;alert(1)&lt;/script&gt;" in html
     assert page.scripts == 0
+    assert MATHTEXT in html
 
 
 def test_figure_3_is_drawn_with_its_fit_when_both_conditions_exist(rich_run):
