@@ -60,11 +60,15 @@ def traverse(x0: float, y0: float, x1: float, y1: float, free: bytearray | None,
             r += step_r
             t_max_y += t_dy
         else:  # exactly through a corner: go round it by a free side cell if there is one
-            side_x = (r, c + step_c)
-            if free is not None and 0 <= c + step_c < width and not free[r * width + c + step_c]:
-                cells.append((r + step_r, c))
-            else:
-                cells.append(side_x)
+            cx, ry = c + step_c, r + step_r
+            x_in, y_in = 0 <= cx < width, 0 <= ry < height
+            y_free = y_in and (free is None or free[ry * width + c])
+            if x_in and (free is None or free[r * width + cx] or not y_free):
+                cells.append((r, cx))
+            elif y_in:
+                cells.append((ry, c))
+            else:  # a corner of the grid itself: the segment is leaving it
+                break
             c += step_c
             r += step_r
             t_max_x += t_dx
@@ -160,7 +164,8 @@ def repair(cells: list[Cell], cost: Sequence[float], width: int, height: int) ->
 
     ``cost`` is the row-major entry cost (inf = wall).  Every stretch that enters
     a wall or leaves 4-adjacency is replaced by a grid search between the last
-    good cell and the next free cell of the sequence.  Returns the repaired path
+    good cell and the next free cell of the sequence (or the last cell, when that
+    free cell is cut off).  Returns the repaired path
     (loops removed) and the number of stretches repaired, or None when a stretch
     cannot be bridged (or the first cell itself is a wall).
     """
@@ -188,8 +193,33 @@ def repair(cells: list[Cell], cost: Sequence[float], width: int, height: int) ->
             return None  # the sequence ends in a wall: the goal itself is not free
         bridge = _grid_search(cost, width, height, out[-1], cells[j])
         if bridge is None:
-            return None
+            # cells[j] lies in a pocket cut off from us: bridge to the end instead.
+            j = n - 1
+            bridge = _grid_search(cost, width, height, out[-1], cells[j])
+            if bridge is None:
+                return None
         out.extend(bridge[1:])
         repairs += 1
         i = j + 1
     return remove_loops(out), repairs
+
+
+def reachable(free: bytearray, width: int, height: int, start: Cell, goal: Cell) -> bool:
+    """Whether a 4-connected path of free cells joins start and goal (breadth-first flood)."""
+    s, g = start[0] * width + start[1], goal[0] * width + goal[1]
+    if not (free[s] and free[g]):
+        return False
+    seen = bytearray(len(free))
+    seen[s] = 1
+    todo = [s]
+    n = len(free)
+    while todo:
+        u = todo.pop()
+        if u == g:
+            return True
+        c = u % width
+        for v in (u - width, u + width, u + 1 if c + 1 < width else -1, u - 1 if c else -1):
+            if 0 <= v < n and free[v] and not seen[v]:
+                seen[v] = 1
+                todo.append(v)
+    return False

@@ -1,0 +1,246 @@
+"""One OMPL planner behind prism-plan's ``Planner.plan`` contract.
+
+Per planner instance and map shape, one ``SimpleSetup`` (space, validity
+checker, motion validator, objective) is built and reused; each query loads the
+map into the shared :class:`~planners.ompl.space.GridState`, sets start and goal
+at cell centres, clears the planner and solves.  The continuous solution is
+rasterised to cells and checked/repaired on the grid (:mod:`planners.ompl.grid`):
+a returned path never enters a wall or cuts a corner.
+
+Path reuse (``OMPLConfig.reuse_paths``): the navigation loop replans at every
+step.  When the map, goal and costs are unchanged since the previous call and
+the agent stands on the previously returned path, the rest of that path is
+returned without calling OMPL.  It is what the plan would be if the planner
+had committed to its last answer; switch it off to make every step a fresh
+OMPL query.
+"""
+
+from __future__ import annotations
+
+import atexit
+import time
+from heapq import heappop, heappush
+from math import inf
+from typing import ClassVar
+
+import numpy as np
+import ompl.base as ob
+import ompl.geometric as og
+import ompl.util as ou
+
+from planners.ompl.grid import rasterise, reachable, repair
+from planners.ompl.space import (
+    GridCostObjective,
+    GridMotionValidator,
+    GridState,
+    close_all,
+    register_for_cleanup,
+    segment_cost,
+    validity_checker,
+)
+from planners.ompl_config import OMPLConfig
+from prism_plan.paths import Path
+from prism_plan.tiles import DEFAULT_COSTS, Cell, TraversalCosts
+
+atexit.register(close_all)
+
+
+class OMPLPlanner:
+    """Base class: subclasses name the OMPL planner class and whether it optimizes."""
+
+    name: ClassVar[str] = "ompl"
+    planner_class: ClassVar[type]
+    #: Optimizing planners spend ``optimizing_time_s`` improving the cost-aware objective;
+    #: feasibility planners stop at their first exact solution (and plan for path length).
+    optimizing: ClassVar[bool] = False
+    #: PRM and PRM* check for solutions on a second C++ thread that would need the GIL to call a
+    #: Python objective while the solving thread holds it (a deadlock).  They keep OMPL's C++
+    #: path-length objective; PRM* then extracts the cheapest roadmap path under the grid cost.
+    threaded: ClassVar[bool] = False
+    #: False for FMT*, which is not anytime: it runs once to completion over a fixed
+    #: sample set (its budget is ``fmt_samples``), capped by ``feasibility_time_s``.
+    anytime: ClassVar[bool] = True
+
+    def __init__(self, config: OMPLConfig | None = None) -> None:
+        self.config = config or OMPLConfig()
+        if not self.config.verbose:
+            ou.setLogLevel(ou.LOG_NONE)
+        self._shape: tuple[int, int] | None = None
+        self._setup = None
+        self._planner = None
+        self._needs_new_planner = True
+        self._last: tuple[bytes, Cell, TraversalCosts, list[Cell]] | None = None
+        self.stats = {"queries": 0, "ompl_calls": 0, "reused": 0, "repaired": 0, "rejected": 0,
+                      "unreachable": 0}
+        register_for_cleanup(self)
+
+    @classmethod
+    def from_context(cls, ctx) -> OMPLPlanner:
+        return cls(ctx.config.ompl)
+
+    # -- lifecycle -----------------------------------------------------------------------
+
+    def seed(self, seed: int) -> None:
+        """Seed OMPL's RNG (``ompl.util.RNG``) and rebuild the planner so its samplers reseed."""
+        ou.RNG.setSeed(int(seed) % (2**31 - 1) + 1)  # OMPL ignores seed 0
+        self._needs_new_planner = True
+        self._last = None
+
+    def close(self) -> None:
+        """Release the OMPL objects (also run at interpreter exit)."""
+        self._setup = self._planner = self._si = self._objective = self._validator = None
+        self._shape = None
+        self._needs_new_planner = True
+
+    def _build(self, h: int, w: int) -> None:
+        space = ob.RealVectorStateSpace()
+        space.addDimension(0.0, float(w))
+        space.addDimension(0.0, float(h))
+        space.setup()
+        ss = og.SimpleSetup(space)
+        self._grid = GridState(h, w)
+        ss.setStateValidityChecker(validity_checker(self._grid))
+        si = ss.getSpaceInformation()
+        if self.config.motion_check == "grid":
+            self._validator = GridMotionValidator(si, self._grid)
+            si.setMotionValidator(self._validator)
+        else:
+            si.setStateValidityCheckingResolution(self.config.motion_resolution)
+            self._validator = None
+        self._objective = GridCostObjective(si, self._grid) if self.optimizing and not self.threaded else None
+        if self._objective is not None:
+            ss.setOptimizationObjective(self._objective)
+        self._space, self._si, self._setup = space, si, ss
+        self._start, self._goal = space.allocState(), space.allocState()
+        self._shape = (h, w)
+        self._needs_new_planner = True
+
+    def _configure(self, planner) -> None:
+        """Planner-specific parameters (override in subclasses)."""
+
+    def _new_planner(self) -> None:
+        planner = self.planner_class(self._si)
+        self._configure(planner)
+        self._setup.setPlanner(planner)
+        self._setup.setup()
+        self._planner = planner
+        self._needs_new_planner = False
+
+    # -- planning ------------------------------------------------------------------------
+
+    def plan(self, tiles: np.ndarray, start: Cell, goal: Cell,
+             costs: TraversalCosts | None = None) -> Path | None:
+        tiles = np.asarray(tiles)
+        costs = costs or DEFAULT_COSTS
+        start, goal = (int(start[0]), int(start[1])), (int(goal[0]), int(goal[1]))
+        self.stats["queries"] += 1
+        key = tiles.tobytes()
+        if self.config.reuse_paths and self._last is not None:
+            last_key, last_goal, last_costs, cells = self._last
+            if last_key == key and last_goal == goal and last_costs == costs and start in cells:
+                suffix = cells[cells.index(start):]
+                self.stats["reused"] += 1
+                return Path(cells=suffix, cost=self._cost_of(suffix), info={"reused": True})
+        h, w = tiles.shape
+        if self._shape != (h, w):
+            self._build(h, w)
+        cost = costs.grid(tiles).ravel().tolist()
+        if cost[start[0] * w + start[1]] == inf or cost[goal[0] * w + goal[1]] == inf:
+            return None
+        gx, gy = goal[1] + 0.5, goal[0] + 0.5
+        self._grid.load(cost, (gx, gy))
+        if start == goal:
+            return Path(cells=[start], cost=0.0)
+        if self.config.precheck_reachable and not reachable(self._grid.free, w, h, start, goal):
+            # Sampling planners cannot prove that no path exists; they would spend
+            # the whole time cap on every such query.
+            self.stats["unreachable"] += 1
+            return None
+        if self._needs_new_planner or self.config.fresh_planner:
+            self._new_planner()
+        self._setup.clear()  # forget the previous query's tree/roadmap and solution paths
+        s, g = self._start, self._goal
+        s[0], s[1] = start[1] + 0.5, start[0] + 0.5
+        g[0], g[1] = gx, gy
+        self._setup.setStartAndGoalStates(s, g)
+        self.stats["ompl_calls"] += 1
+        status = self._solve()
+        if not self._setup.haveExactSolutionPath():
+            return None
+        if self.optimizing and self.threaded:
+            points = self._cheapest_roadmap_path()
+        else:
+            points = [(st[0], st[1]) for st in self._setup.getSolutionPath().getStates()]
+        raw = rasterise(points, self._grid.free, w, h)
+        fixed = repair(raw, cost, w, h)
+        if fixed is None or fixed[0][0] != start or fixed[0][-1] != goal:
+            self.stats["rejected"] += 1
+            return None
+        cells, repairs = fixed
+        self.stats["repaired"] += bool(repairs)
+        self._last = (key, goal, costs, cells)
+        return Path(cells=cells, cost=self._cost_of(cells),
+                    info={"status": str(status), "repairs": repairs, "states": len(points)})
+
+    def _cheapest_roadmap_path(self) -> list[tuple[float, float]]:
+        """Dijkstra over the planner's roadmap, edges weighted by the grid-cost objective."""
+        data = ob.PlannerData(self._si)
+        self._planner.getPlannerData(data)
+        n = data.numVertices()
+        xy = [(v[0], v[1]) for v in (data.getVertex(i).getState() for i in range(n))]
+        start = data.getStartIndex(0)
+        goals = {data.getGoalIndex(i) for i in range(data.numGoalVertices())}
+        grid = self._grid
+        dist = {start: 0.0}
+        parent = {start: -1}
+        frontier = [(0.0, start)]
+        done = set()
+        while frontier:
+            d, u = heappop(frontier)
+            if u in done:
+                continue
+            if u in goals:
+                out = []
+                while u != -1:
+                    out.append(xy[u])
+                    u = parent[u]
+                return out[::-1]
+            done.add(u)
+            ux, uy = xy[u]
+            for v in data.getEdges(u):
+                vx, vy = xy[v]
+                nd = d + segment_cost(grid, ux, uy, vx, vy)
+                if nd < dist.get(v, inf):
+                    dist[v] = nd
+                    parent[v] = u
+                    heappush(frontier, (nd, v))
+        # The solve reported an exact solution, so this is unreachable unless OMPL's
+        # roadmap is directed; fall back to the planner's own path.
+        return [(st[0], st[1]) for st in self._setup.getSolutionPath().getStates()]
+
+    def _cost_of(self, cells: list[Cell]) -> float:
+        g = self._grid
+        return float(sum(g.cost[r * g.width + c] for r, c in cells[1:]))
+
+    def _solve(self):
+        """Feasibility (and FMT*): until the first exact solution, at most ``feasibility_time_s``.
+
+        Optimizing: rounds of ``optimizing_time_s``, each resuming the previous tree or
+        roadmap, until a round ends with an exact solution or ``feasibility_time_s`` has
+        passed; on most queries that is one round, the budget spent whole.
+        """
+        cfg = self.config
+        ss = self._setup
+        return self._solve_rounds(cfg, ss)
+
+    def _solve_rounds(self, cfg: OMPLConfig, ss):
+        if not self.optimizing or not self.anytime:
+            return ss.solve(ob.plannerOrTerminationCondition(
+                ob.timedPlannerTerminationCondition(cfg.feasibility_time_s),
+                ob.exactSolnPlannerTerminationCondition(ss.getProblemDefinition())))
+        deadline = time.perf_counter() + cfg.feasibility_time_s
+        while True:
+            left = deadline - time.perf_counter()
+            status = ss.solve(ob.timedPlannerTerminationCondition(min(cfg.optimizing_time_s, max(left, 0.0))))
+            if ss.haveExactSolutionPath() or left <= cfg.optimizing_time_s:
+                return status

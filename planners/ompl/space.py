@@ -1,0 +1,173 @@
+"""OMPL's view of the grid: the space, validity, exact motion checks and a cost objective.
+
+The space is 2-D real-vector ``[0, W] x [0, H]``; state ``(x, y)`` is in cell
+``(floor(y), floor(x))``.  Everything reads one shared :class:`GridState`,
+updated in place for each query, so an OMPL setup is built once per planner
+and map shape and reused.
+"""
+
+from __future__ import annotations
+
+import weakref
+from math import floor, inf
+
+import ompl.base as ob
+
+from planners.ompl.grid import traverse
+
+
+class GridState:
+    """The current query's map as flat row-major Python lists (cheap to index from callbacks)."""
+
+    def __init__(self, height: int, width: int) -> None:
+        self.height, self.width = height, width
+        self.free = bytearray(height * width)       # 1 = passable
+        self.cost: list[float] = [inf] * (height * width)  # entry cost, inf = wall
+        self.min_cost = 1.0
+        self.uniform = True                          # every free cell costs min_cost
+        self.goal = (0.5, 0.5)
+
+    def load(self, cost: list[float], goal_xy: tuple[float, float]) -> None:
+        self.cost[:] = cost
+        self.free[:] = bytes(c != inf for c in cost)
+        finite = [c for c in cost if c != inf]
+        self.min_cost = min(finite) if finite else 1.0
+        self.uniform = all(c == self.min_cost for c in finite)
+        self.goal = goal_xy
+
+
+def validity_checker(grid: GridState):
+    """A state is valid when its cell is in bounds and not a wall.  Returns a Python bool."""
+    free, width, height = grid.free, grid.width, grid.height
+
+    def is_valid(state) -> bool:
+        x, y = state[0], state[1]
+        if x < 0.0 or y < 0.0:
+            return False
+        c, r = int(x), int(y)
+        if c >= width or r >= height:
+            return False
+        return free[r * width + c] == 1
+
+    return is_valid
+
+
+class GridMotionValidator(ob.MotionValidator):
+    """A motion is valid when every cell its grid traversal crosses is free.
+
+    Exact, unlike OMPL's resolution-based check: it can neither step over a wall
+    corner nor over a thin wall, and it costs one Python call per motion.
+    """
+
+    def __init__(self, si: ob.SpaceInformation, grid: GridState) -> None:
+        super().__init__(si)
+        self._grid = grid
+
+    def checkMotion(self, s1, s2) -> bool:  # noqa: N802 - OMPL's name
+        g = self._grid
+        free, width = g.free, g.width
+        for r, c in traverse(s1[0], s1[1], s2[0], s2[1], free, width, g.height):
+            if not free[r * width + c]:
+                return False
+        return True
+
+
+class GridCostObjective(ob.OptimizationObjective):
+    """Path cost as the integral of the cell entry cost along the path, in the L1 metric.
+
+    A segment pays, in every cell it crosses, (its L1 length inside the cell) x
+    (that cell's traversal cost).  A 4-connected cell path that follows the
+    segment makes about as many moves as the segment's L1 length, so this cost
+    compares with A*'s; slippery cells cost 3x (the paper's costs).  The
+    heuristics (L1 distance x the cheapest cell cost) are admissible, which lets
+    BIT* stop once it has proved a solution optimal.
+    """
+
+    def __init__(self, si: ob.SpaceInformation, grid: GridState) -> None:
+        super().__init__(si)
+        self._grid = grid
+
+    def stateCost(self, s) -> ob.Cost:  # noqa: N802
+        g = self._grid
+        c, r = min(int(s[0]), g.width - 1), min(int(s[1]), g.height - 1)
+        return ob.Cost(g.cost[r * g.width + c])
+
+    def motionCost(self, s1, s2) -> ob.Cost:  # noqa: N802
+        return ob.Cost(segment_cost(self._grid, s1[0], s1[1], s2[0], s2[1]))
+
+    def motionCostHeuristic(self, s1, s2) -> ob.Cost:  # noqa: N802
+        # Shrunk by 1e-9 so rounding in motionCost can never make it inadmissible
+        # (an inadmissible heuristic crashes BIT* in bestPathFromGoalToStart).
+        return ob.Cost((abs(s1[0] - s2[0]) + abs(s1[1] - s2[1])) * self._grid.min_cost * _SHRINK)
+
+    def costToGo(self, s, goal) -> ob.Cost:  # noqa: N802
+        gx, gy = self._grid.goal
+        return ob.Cost((abs(s[0] - gx) + abs(s[1] - gy)) * self._grid.min_cost * _SHRINK)
+
+
+_SHRINK = 1.0 - 1e-9
+
+
+def segment_cost(g: GridState, x0: float, y0: float, x1: float, y1: float) -> float:
+    """L1 length of the segment inside each cell times the cell's cost, summed.
+
+    A grid traversal (as in :func:`planners.ompl.grid.traverse`) that charges each
+    cell the parameter span the segment spends in it.
+    """
+    dx, dy = x1 - x0, y1 - y0
+    l1 = abs(dx) + abs(dy)
+    if g.uniform:
+        return l1 * g.min_cost
+    width, height, cost = g.width, g.height, g.cost
+    c, r = int(x0), int(y0)
+    c = width - 1 if c >= width else c
+    r = height - 1 if r >= height else r
+    c1, r1 = int(x1), int(y1)
+    c1 = width - 1 if c1 >= width else c1
+    r1 = height - 1 if r1 >= height else r1
+    if c == c1 and r == r1:
+        return l1 * cost[r * width + c]
+    if dx > 0:
+        step_c, t_x, t_dx = 1, (c + 1 - x0) / dx, 1.0 / dx
+    elif dx < 0:
+        step_c, t_x, t_dx = -1, (c - x0) / dx, -1.0 / dx
+    else:
+        step_c, t_x, t_dx = 0, 2.0, 0.0
+    if dy > 0:
+        step_r, t_y, t_dy = 1, (r + 1 - y0) / dy, 1.0 / dy
+    elif dy < 0:
+        step_r, t_y, t_dy = -1, (r - y0) / dy, -1.0 / dy
+    else:
+        step_r, t_y, t_dy = 0, 2.0, 0.0
+    total, t = 0.0, 0.0
+    for _ in range(abs(c1 - c) + abs(r1 - r) + 1):
+        t_next = t_x if t_x < t_y else t_y
+        if t_next >= 1.0:
+            break
+        total += (t_next - t) * cost[r * width + c]
+        t = t_next
+        if t_x < t_y:
+            c += step_c
+            t_x += t_dx
+        else:
+            r += step_r
+            t_y += t_dy
+        if not (0 <= c < width and 0 <= r < height):
+            c = width - 1 if c >= width else (0 if c < 0 else c)
+            r = height - 1 if r >= height else (0 if r < 0 else r)
+            break
+    return (total + (1.0 - t) * cost[r * width + c]) * l1
+
+
+#: Live setups, closed at interpreter exit: a Python subclass held by C++ (the
+#: motion validator, the objective) would otherwise be reported by nanobind as leaked.
+_LIVE: weakref.WeakSet = weakref.WeakSet()
+
+
+def register_for_cleanup(obj) -> None:
+    _LIVE.add(obj)
+
+
+def close_all() -> None:
+    for obj in list(_LIVE):
+        obj.close()
