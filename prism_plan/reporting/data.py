@@ -78,8 +78,12 @@ def read_episodes(db_path: Path) -> list[dict[str, Any]]:
     columns = [c for c in EPISODE_COLUMNS if c != "path"]
     con = sqlite3.connect(db_path)
     try:
-        cursor = con.execute(f"SELECT {', '.join(columns)}, json_array_length(path) FROM episodes "
-                             "ORDER BY condition, estimate, randomness, episode")
+        order = "ORDER BY condition, estimate, randomness, episode"
+        try:
+            cursor = con.execute(f"SELECT {', '.join(columns)}, json_array_length(path) FROM episodes {order}")
+        except sqlite3.OperationalError:  # an SQLite without JSON1: count the cells' opening brackets
+            cursor = con.execute(f"SELECT {', '.join(columns)}, "
+                                 f"length(path) - length(replace(path, '[', '')) - 1 FROM episodes {order}")
         rows = []
         for values in cursor:
             row = dict(zip(columns, values))
