@@ -162,3 +162,21 @@ def test_training_episodes_use_fresh_worlds_over_all_levels():
 def test_config_rejects_nonpositive(field):
     with pytest.raises(ValueError, match=field):
         DQNConfig(**{field: 0})
+
+
+def test_cached_target_values_train_like_per_batch_targets():
+    """The target-value cache is a speed choice: the learning is the same (bf16 off for exactness)."""
+    from dataclasses import replace
+    cfg = replace(TINY, train_freq=1, target_sync=30, n_envs=3, bf16=False)
+    runs = {}
+    for mode in ("per-batch", "cached"):
+        tr = DQNTrainer(replace(cfg, target_values=mode), "memory", 1)
+        tr.train()
+        runs[mode] = tr
+    assert runs["cached"].cache_targets and not runs["per-batch"].cache_targets
+    assert runs["cached"].env_steps > 2 * 30  # several syncs happened
+    for pa, pb in zip(runs["per-batch"].online.parameters(), runs["cached"].online.parameters()):
+        torch.testing.assert_close(pa, pb, rtol=1e-5, atol=1e-6)
+    b = runs["cached"].buffer
+    direct = runs["cached"].target_values(b.next_tiles[: b.size], b.next_pos[: b.size]).numpy()
+    np.testing.assert_allclose(b.next_value[: b.size], direct, rtol=1e-5, atol=1e-6)

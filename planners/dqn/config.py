@@ -52,6 +52,10 @@ class DQNConfig:
     """Bootstrap from the next state at the step cap (truncation, not a terminal; SB3's default)."""
     bf16: bool = True
     """bf16 autocast for network passes on CPUs with bf16 support; fp32 master weights (speed choice)."""
+    target_values: str = "auto"
+    """max_a Q_target(s') per sampled minibatch ("per-batch") or once per transition and target
+    period ("cached"; the same values, cheaper when updates sample more states per period than
+    the buffer holds); "auto" picks the cheaper.  A speed choice, not a learning setting."""
     checkpoint_every: int = 25
     """Episodes between checkpoint and training-state writes (not a learning setting)."""
     checkpoint_dir: str = ""
@@ -73,6 +77,8 @@ class DQNConfig:
             value = getattr(self, name)
             if not 0.0 <= value <= 1.0:
                 raise ValueError(f"dqn.{name} must lie in [0, 1], got {value!r}")
+        if self.target_values not in ("auto", "cached", "per-batch"):
+            raise ValueError(f"dqn.target_values must be auto, cached or per-batch, got {self.target_values!r}")
         if self.lr <= 0:
             raise ValueError(f"dqn.lr must be > 0, got {self.lr!r}")
         if not self.randomness_levels or any(not 0.0 <= r <= 1.0 for r in self.randomness_levels):

@@ -25,6 +25,8 @@ class ReplayBuffer:
         self.action = np.zeros(capacity, dtype=np.int64)
         self.reward = np.zeros(capacity, dtype=np.float32)
         self.done = np.zeros(capacity, dtype=np.float32)
+        #: Optional cache of max_a Q_target(next state), maintained by the trainer.
+        self.next_value = np.zeros(capacity, dtype=np.float32)
         self.next_index = 0
         self.size = 0
 
@@ -32,8 +34,10 @@ class ReplayBuffer:
         return self.size
 
     def add(self, tiles: np.ndarray, pos: tuple[int, int], action: int, reward: float, done: bool,
-            next_tiles: np.ndarray, next_pos: tuple[int, int]) -> None:
+            next_tiles: np.ndarray, next_pos: tuple[int, int], next_value: float = 0.0) -> int:
+        """Store a transition; returns its slot."""
         i = self.next_index
+        self.next_value[i] = next_value
         self.tiles[i] = tiles
         self.pos[i] = pos
         self.action[i] = action
@@ -43,12 +47,15 @@ class ReplayBuffer:
         self.next_pos[i] = next_pos
         self.next_index = (i + 1) % self.capacity  # wrap around: overwrite the oldest
         self.size = min(self.size + 1, self.capacity)
+        return i
 
     def sample(self, batch_size: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
         if self.size == 0:
             raise ValueError("cannot sample from an empty replay buffer")
         idx = rng.integers(0, self.size, size=batch_size)
-        return {name: getattr(self, name)[idx] for name in self.FIELDS}
+        out = {name: getattr(self, name)[idx] for name in self.FIELDS}
+        out["next_value"] = self.next_value[idx]
+        return out
 
     def state_dict(self) -> dict[str, object]:
         out: dict[str, object] = {name: getattr(self, name)[: self.size].copy() for name in self.FIELDS}

@@ -33,7 +33,7 @@ from planners.dqn.network import INPUTS, QNetwork, encode_states
 from planners.dqn.replay import ReplayBuffer
 
 #: DQNConfig fields that do not change what is learned (a run may resume with other values).
-NOT_LEARNING = ("episodes", "checkpoint_every", "checkpoint_dir")
+NOT_LEARNING = ("episodes", "checkpoint_every", "checkpoint_dir", "target_values")
 CURVE_KEYS = ("episode", "return", "success", "steps", "epsilon", "loss")
 
 
@@ -67,6 +67,9 @@ class DQNTrainer:
         self.buffer = ReplayBuffer(cfg.buffer_size, (size, size))
         self.rng = np.random.default_rng(derive_seed(self.key, "agent"))
         self.envs = [NavigationEnv(cfg, input_kind, self.sensors) for _ in range(cfg.n_envs)]
+        states_per_period = cfg.target_sync // cfg.train_freq * cfg.batch_size
+        self.cache_targets = cfg.target_values == "cached" or (
+            cfg.target_values == "auto" and states_per_period > 2 * cfg.buffer_size)
         self.episodes_started = 0
         self.env_steps = 0
         self.updates = 0
@@ -98,9 +101,10 @@ class DQNTrainer:
         a = torch.from_numpy(b["action"]).unsqueeze(1)
         r = torch.from_numpy(b["reward"])
         done = torch.from_numpy(b["done"])
-        with torch.no_grad():
-            # The target net is frozen between syncs: under bf16 it is kept cast, once per sync.
-            q_next = self.target(s2.to(self._target_dtype)).float().max(dim=1).values
+        if self.cache_targets:
+            q_next = torch.from_numpy(b["next_value"])
+        else:
+            q_next = self.target_values(b["next_tiles"], b["next_pos"])
         with self._autocast():
             q = self.online(s).float().gather(1, a).squeeze(1)
         y = r + self.cfg.gamma * (1.0 - done) * q_next
@@ -115,10 +119,25 @@ class DQNTrainer:
     def _target_dtype(self) -> torch.dtype:
         return torch.bfloat16 if self.use_bf16 else torch.float32
 
+    def target_values(self, tiles: np.ndarray, positions: np.ndarray) -> torch.Tensor:
+        """max_a Q_target(s', a) for a batch of next states."""
+        with torch.no_grad():
+            # The target net is frozen between syncs: under bf16 it is kept cast, once per sync.
+            x = encode_states(torch.from_numpy(tiles), torch.from_numpy(positions))
+            return self.target(x.to(self._target_dtype)).float().max(dim=1).values
+
+    def _refresh_cached_targets(self) -> None:
+        b = self.buffer
+        for lo in range(0, b.size, 256):
+            hi = min(lo + 256, b.size)
+            b.next_value[lo:hi] = self.target_values(b.next_tiles[lo:hi], b.next_pos[lo:hi]).numpy()
+
     def sync_target(self) -> None:
         """Copy the online weights into the target network (kept in bf16 under bf16)."""
         self.target.load_state_dict(self.online.state_dict())
         self.target.to(self._target_dtype)
+        if getattr(self, "cache_targets", False) and self.buffer.size:
+            self._refresh_cached_targets()
 
     def greedy(self, tiles: np.ndarray, positions: np.ndarray) -> np.ndarray:
         with torch.inference_mode(), self._autocast():
@@ -159,18 +178,26 @@ class DQNTrainer:
             greedy = u >= np.array([cfg.epsilon(running[i]) for i in idx])
             if greedy.any():
                 actions[greedy] = self.greedy(tiles[greedy], pos[greedy])
+            # Step every environment first (stepping does not depend on the network), then
+            # store the transitions in order, updating and syncing exactly as one at a time.
+            results = [self.envs[i].step(int(actions[j])) for j, i in enumerate(idx)]
+            next_tiles = np.stack([self.envs[i].state() for i in idx])
+            next_pos = np.array([self.envs[i].pos for i in idx], dtype=np.int64)
+            next_values = self.target_values(next_tiles, next_pos).numpy() if self.cache_targets else None
             for j, i in enumerate(idx):
-                env = self.envs[i]
-                res = env.step(int(actions[j]))
+                env, res = self.envs[i], results[j]
                 done = res.terminated or (res.truncated and not cfg.bootstrap_on_timeout)
                 self.buffer.add(tiles[j], tuple(pos[j]), int(actions[j]), res.reward, done,
-                                env.state(), env.pos)
+                                next_tiles[j], tuple(next_pos[j]),
+                                0.0 if next_values is None else float(next_values[j]))
                 self.env_steps += 1
                 if self.env_steps >= cfg.learning_starts and self.env_steps % cfg.train_freq == 0:
                     self._loss_sum += self.update()
                     self._loss_n += 1
                 if self.env_steps % cfg.target_sync == 0:
                     self.sync_target()
+                    if next_values is not None and j + 1 < len(idx):  # the rest: new target
+                        next_values[j + 1:] = self.target_values(next_tiles[j + 1:], next_pos[j + 1:]).numpy()
                 if res.terminated or res.truncated:
                     record = {"episode": running[i], "return": round(env.ep_return, 4),
                               "success": bool(res.terminated), "steps": env.steps,
@@ -209,6 +236,8 @@ class DQNTrainer:
         self.target.to(self._target_dtype)
         self.opt.load_state_dict(state["optimizer"])
         self.buffer.load_state_dict(state["buffer"])
+        if self.cache_targets:
+            self._refresh_cached_targets()
         self.rng.bit_generator.state = state["rng"]
         self.episodes_started = state["episodes_started"]
         self.env_steps, self.updates = state["env_steps"], state["updates"]
