@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import os
+import re
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -48,7 +50,8 @@ def plugin(tmp_path) -> Path:
 def test_third_party_plugins_are_listed_with_their_distribution(plugin, tmp_path):
     res = run(["list"], plugin, tmp_path)
     assert res.returncode == 0, res.stderr
-    assert "greedy  my_planners:GreedyPlanner  (my-planners)" in res.stdout
+    # Names are padded to the longest registered name, so match any run of spaces.
+    assert re.search(r"greedy +my_planners:GreedyPlanner +\(my-planners\)", res.stdout)
     assert "walls" in res.stdout and "astar" in res.stdout
 
 
