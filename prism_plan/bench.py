@@ -72,7 +72,7 @@ def bench_planners(names: Sequence[str], sizes: Sequence[int], worlds: dict[int,
                 c0, t0 = time.process_time(), time.perf_counter()
                 try:
                     answer = planner.plan(tiles, w.start, w.goal, costs)
-                except Exception:  # a benchmark records failures, like the harness
+                except Exception:  # noqa: BLE001 - a benchmark records failures, like the harness
                     answer = _FAILED
                 latencies.append(time.perf_counter() - t0)
                 cpu.append(time.process_time() - c0)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
 import pytest
 
@@ -18,7 +20,7 @@ def _free_and_cost(tiles: np.ndarray) -> tuple[bytearray, list[float]]:
 
 
 def _assert_4_connected(cells) -> None:
-    for a, b in zip(cells, cells[1:]):
+    for a, b in pairwise(cells):
         assert abs(a[0] - b[0]) + abs(a[1] - b[1]) == 1, (a, b)
 
 
@@ -75,7 +77,7 @@ def test_corner_cutting_paths_are_repaired_around_the_walls(points) -> None:
 
 def test_repair_rejects_a_path_ending_in_a_wall() -> None:
     tiles = np.array([[0, 0, 1]])
-    free, cost = _free_and_cost(tiles)
+    _, cost = _free_and_cost(tiles)
     assert repair([(0, 0), (0, 1), (0, 2)], cost, 3, 1) is None
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from planners.astar import AStarPlanner
-from planners.ompl import FMTstar, KPIECE1, LBKPIECE1, PRM, RRTConnect, RRTstar
+from planners.ompl import KPIECE1, LBKPIECE1, PRM, FMTstar, RRTConnect, RRTstar
 from planners.ompl_config import OMPLConfig
 from prism_plan import registry
 from prism_plan.config import load_config
@@ -144,6 +144,6 @@ def test_no_console_output_and_no_leak_report_at_exit() -> None:
             "w = generate_world(10, 1.0, np.random.default_rng(0))\n"
             "for cls in (RRTstar, PRM):\n"
             "    assert cls().plan(w.tiles, w.start, w.goal) is not None\n")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    done = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert done.stdout == "" and done.stderr == ""

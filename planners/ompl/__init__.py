@@ -7,18 +7,31 @@ and back, and :mod:`planners.ompl.grid` for the path check and repair.
 from planners.ompl.adapter import OMPLPlanner
 from planners.ompl.planners import (
     ALL,
+    BKPIECE1,
+    KPIECE1,
+    LBKPIECE1,
     PRM,
     RRT,
     BITstar,
-    BKPIECE1,
     FMTstar,
     InformedRRTstar,
-    KPIECE1,
-    LBKPIECE1,
     PRMstar,
     RRTConnect,
     RRTstar,
 )
 
-__all__ = ["ALL", "OMPLPlanner", "RRTConnect", "RRT", "PRM", "KPIECE1", "LBKPIECE1", "BKPIECE1",
-           "RRTstar", "InformedRRTstar", "PRMstar", "BITstar", "FMTstar"]
+__all__ = [
+    "ALL",
+    "BKPIECE1",
+    "KPIECE1",
+    "LBKPIECE1",
+    "PRM",
+    "RRT",
+    "BITstar",
+    "FMTstar",
+    "InformedRRTstar",
+    "OMPLPlanner",
+    "PRMstar",
+    "RRTConnect",
+    "RRTstar",
+]

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from heapq import heappop, heappush
+from itertools import pairwise
 from math import floor, inf
 
 from prism_plan.tiles import Cell
@@ -105,7 +106,7 @@ def rasterise(points: Sequence[tuple[float, float]], free: bytearray | None, wid
               height: int) -> list[Cell]:
     """The 4-connected cell sequence of a polyline, consecutive duplicates removed."""
     cells: list[Cell] = []
-    for (x0, y0), (x1, y1) in zip(points, points[1:]):
+    for (x0, y0), (x1, y1) in pairwise(points):
         seg = traverse(x0, y0, x1, y1, free, width, height)
         cells.extend(seg[1:] if cells and seg[0] == cells[-1] else seg)
     if not cells and points:

@@ -9,7 +9,7 @@ and map shape and reused.
 from __future__ import annotations
 
 import weakref
-from math import floor, inf
+from math import inf
 
 import ompl.base as ob
 
@@ -63,7 +63,7 @@ class GridMotionValidator(ob.MotionValidator):
         super().__init__(si)
         self._grid = grid
 
-    def checkMotion(self, s1, s2) -> bool:  # noqa: N802 - OMPL's name
+    def checkMotion(self, s1, s2) -> bool:
         g = self._grid
         free, width = g.free, g.width
         for r, c in traverse(s1[0], s1[1], s2[0], s2[1], free, width, g.height):
@@ -87,20 +87,20 @@ class GridCostObjective(ob.OptimizationObjective):
         super().__init__(si)
         self._grid = grid
 
-    def stateCost(self, s) -> ob.Cost:  # noqa: N802
+    def stateCost(self, s) -> ob.Cost:
         g = self._grid
         c, r = min(int(s[0]), g.width - 1), min(int(s[1]), g.height - 1)
         return ob.Cost(g.cost[r * g.width + c])
 
-    def motionCost(self, s1, s2) -> ob.Cost:  # noqa: N802
+    def motionCost(self, s1, s2) -> ob.Cost:
         return ob.Cost(segment_cost(self._grid, s1[0], s1[1], s2[0], s2[1]))
 
-    def motionCostHeuristic(self, s1, s2) -> ob.Cost:  # noqa: N802
+    def motionCostHeuristic(self, s1, s2) -> ob.Cost:
         # Shrunk by 1e-9 so rounding in motionCost can never make it inadmissible
         # (an inadmissible heuristic crashes BIT* in bestPathFromGoalToStart).
         return ob.Cost((abs(s1[0] - s2[0]) + abs(s1[1] - s2[1])) * self._grid.min_cost * _SHRINK)
 
-    def costToGo(self, s, goal) -> ob.Cost:  # noqa: N802
+    def costToGo(self, s, goal) -> ob.Cost:
         gx, gy = self._grid.goal
         return ob.Cost((abs(s[0] - gx) + abs(s[1] - gy)) * self._grid.min_cost * _SHRINK)
 
@@ -141,7 +141,7 @@ def segment_cost(g: GridState, x0: float, y0: float, x1: float, y1: float) -> fl
         step_r, t_y, t_dy = 0, 2.0, 0.0
     total, t = 0.0, 0.0
     for _ in range(abs(c1 - c) + abs(r1 - r) + 1):
-        t_next = t_x if t_x < t_y else t_y
+        t_next = min(t_y, t_x)
         if t_next >= 1.0:
             break
         total += (t_next - t) * cost[r * width + c]
@@ -153,8 +153,8 @@ def segment_cost(g: GridState, x0: float, y0: float, x1: float, y1: float) -> fl
             r += step_r
             t_y += t_dy
         if not (0 <= c < width and 0 <= r < height):
-            c = width - 1 if c >= width else (0 if c < 0 else c)
-            r = height - 1 if r >= height else (0 if r < 0 else r)
+            c = width - 1 if c >= width else (max(c, 0))
+            r = height - 1 if r >= height else (max(r, 0))
             break
     return (total + (1.0 - t) * cost[r * width + c]) * l1
 

@@ -40,7 +40,7 @@ def measure(worldmodels: list[str], planners: list[str], episodes: int, profile:
             planner = build_plugin(registry.load("planner", name), PluginContext(config, 0))
             calls = plan_s = wall = 0.0
             successes = failures = 0
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             for level, e, world in worlds:
                 result = run_episode(world, wm, planner, agent_seed(0, f"{wm_name}+{name}", 0, level, e),
                                      navigation=config.navigation, sensors=config.sensors, costs=config.costs)
@@ -49,6 +49,7 @@ def measure(worldmodels: list[str], planners: list[str], episodes: int, profile:
                 successes += result.success
                 failures += result.planner_failures
             wall = time.perf_counter() - t0
+            cpu = time.process_time() - c0
             stats = getattr(planner, "stats", {})
             n = len(worlds)
             rows.append({"worldmodel": wm_name, "planner": name, "episodes": n, "success": successes / n,
@@ -56,6 +57,8 @@ def measure(worldmodels: list[str], planners: list[str], episodes: int, profile:
                          "ompl_calls_per_episode": stats.get("ompl_calls", calls) / n,
                          "plan_ms_per_call": 1e3 * plan_s / max(calls, 1),
                          "plan_s_per_episode": plan_s / n, "wall_s_per_episode": wall / n,
+                         # CPU seconds of the whole episode (all threads): load-independent.
+                         "cpu_s_per_episode": cpu / n, "protocol_cpu_s": cpu / n * PROTOCOL_EPISODES,
                          "protocol_plan_s": plan_s / n * PROTOCOL_EPISODES,
                          "protocol_wall_s": wall / n * PROTOCOL_EPISODES})
             print(" ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in rows[-1].items()),
