@@ -103,7 +103,8 @@ def command(world_models: str | None, planners: str | None, policies: str | None
         for k, v in per_condition.items():
             previous_cond[k] = previous_cond.get(k, 0.0) + v
         info = {
-            "command": "prism-plan " + " ".join(shlex.quote(a) for a in sys.argv[1:]),
+            "command": _reproduce_command(world_models, planners, policies, no_dqn, out, seed, profile,
+                                          config_file),
             "profile": profile,
             "started": previous.get("started", started),
             "finished": time.time(),
@@ -122,6 +123,19 @@ def command(world_models: str | None, planners: str | None, policies: str | None
 
         path = write_report(out)
         click.echo(f"report: {path}", err=True)
+
+
+def _reproduce_command(world_models, planners, policies, no_dqn, out, seed, profile, config_file) -> str:
+    """The command line that reproduces (or resumes) this run, from the parsed options."""
+    parts = ["prism-plan", "compare"]
+    for flag, value in (("--world-models", world_models), ("--planners", planners),
+                        ("--policies", policies), ("--seed", seed), ("--config", config_file)):
+        if value is not None:
+            parts += [flag, str(value)]
+    if no_dqn:
+        parts.append("--no-dqn")
+    parts += ["--profile", profile, "--out", str(out)]
+    return " ".join(shlex.quote(p) for p in parts)
 
 
 def _print_table(summary: dict) -> None:
