@@ -113,6 +113,18 @@ def test_path_reuse_returns_the_suffix_without_calling_ompl() -> None:
     assert planner.stats["ompl_calls"] == 2
 
 
+def test_reused_path_cost_is_that_of_its_own_map() -> None:
+    planner = RRTConnect(OMPLConfig(reuse_paths=True))
+    world = next(w for w in WORLDS if (w.tiles == 2).any())  # a world with slippery cells
+    first = planner.plan(world.tiles, world.start, world.goal)
+    walled = np.zeros((10, 10), dtype=np.int64)
+    walled[:, 5] = WALL
+    assert planner.plan(walled, (0, 0), (0, 9)) is None  # an intervening query on another map
+    again = planner.plan(world.tiles, first.cells[1], world.goal)
+    assert again.info.get("reused") is True
+    assert again.cost == validate_path(again, world.tiles, first.cells[1], world.goal).cost
+
+
 def test_unreachable_goal_is_answered_at_once() -> None:
     tiles = np.zeros((10, 10), dtype=np.int64)
     tiles[:, 5] = WALL

@@ -3,9 +3,14 @@
 Per planner instance and map shape, one ``SimpleSetup`` (space, validity
 checker, motion validator, objective) is built and reused; each query loads the
 map into the shared :class:`~planners.ompl.space.GridState`, sets start and goal
-at cell centres, clears the planner and solves.  The continuous solution is
-rasterised to cells and checked/repaired on the grid (:mod:`planners.ompl.grid`):
-a returned path never enters a wall or cuts a corner.
+at cell centres, builds a fresh planner object (``fresh_planner``; cheap, and no
+state leaks between queries) and solves.  The continuous solution is rasterised
+to cells and checked/repaired on the grid (:mod:`planners.ompl.grid`): a
+returned path never enters a wall or cuts a corner.
+
+Before calling OMPL, a grid flood fill answers "no path" when start and goal
+are disconnected (``precheck_reachable``): a sampling planner cannot prove that
+and would spend its whole time cap on such a query.
 
 Path reuse (``OMPLConfig.reuse_paths``): the navigation loop replans at every
 step.  When the map, goal and costs are unchanged since the previous call and
@@ -69,7 +74,7 @@ class OMPLPlanner:
         self._setup = None
         self._planner = None
         self._needs_new_planner = True
-        self._last: tuple[bytes, Cell, TraversalCosts, list[Cell]] | None = None
+        self._last: tuple | None = None  # (map key, goal, costs, cells, entry cost per cell)
         self.stats = {"queries": 0, "ompl_calls": 0, "reused": 0, "repaired": 0, "rejected": 0,
                       "unreachable": 0}
         register_for_cleanup(self)
@@ -134,13 +139,13 @@ class OMPLPlanner:
         costs = costs or DEFAULT_COSTS
         start, goal = (int(start[0]), int(start[1])), (int(goal[0]), int(goal[1]))
         self.stats["queries"] += 1
-        key = tiles.tobytes()
+        key = (tiles.shape, tiles.dtype.str, tiles.tobytes())
         if self.config.reuse_paths and self._last is not None:
-            last_key, last_goal, last_costs, cells = self._last
+            last_key, last_goal, last_costs, cells, cell_costs = self._last
             if last_key == key and last_goal == goal and last_costs == costs and start in cells:
-                suffix = cells[cells.index(start):]
+                i = cells.index(start)
                 self.stats["reused"] += 1
-                return Path(cells=suffix, cost=self._cost_of(suffix), info={"reused": True})
+                return Path(cells=cells[i:], cost=float(sum(cell_costs[i + 1:])), info={"reused": True})
         h, w = tiles.shape
         if self._shape != (h, w):
             self._build(h, w)
@@ -178,49 +183,62 @@ class OMPLPlanner:
             return None
         cells, repairs = fixed
         self.stats["repaired"] += bool(repairs)
-        self._last = (key, goal, costs, cells)
-        return Path(cells=cells, cost=self._cost_of(cells),
+        cell_costs = [cost[r * w + c] for r, c in cells]
+        self._last = (key, goal, costs, cells, cell_costs)
+        return Path(cells=cells, cost=float(sum(cell_costs[1:])),
                     info={"status": str(status), "repairs": repairs, "states": len(points)})
 
     def _cheapest_roadmap_path(self) -> list[tuple[float, float]]:
-        """Dijkstra over the planner's roadmap, edges weighted by the grid-cost objective."""
+        """A* over the planner's roadmap, edges weighted by the grid-cost objective.
+
+        The heuristic is the objective's admissible one (L1 distance x the cheapest
+        cell cost); vertex coordinates are read from OMPL only when reached.
+        """
         data = ob.PlannerData(self._si)
         self._planner.getPlannerData(data)
-        n = data.numVertices()
-        xy = [(v[0], v[1]) for v in (data.getVertex(i).getState() for i in range(n))]
+        grid = self._grid
+        gx, gy = grid.goal
+        low = grid.min_cost
+        xy: dict[int, tuple[float, float]] = {}
+
+        def coords(i: int) -> tuple[float, float]:
+            p = xy.get(i)
+            if p is None:
+                st = data.getVertex(i).getState()
+                p = xy[i] = (st[0], st[1])
+            return p
+
         start = data.getStartIndex(0)
         goals = {data.getGoalIndex(i) for i in range(data.numGoalVertices())}
-        grid = self._grid
         dist = {start: 0.0}
         parent = {start: -1}
         frontier = [(0.0, start)]
         done = set()
         while frontier:
-            d, u = heappop(frontier)
+            _, u = heappop(frontier)
             if u in done:
                 continue
             if u in goals:
                 out = []
                 while u != -1:
-                    out.append(xy[u])
+                    out.append(coords(u))
                     u = parent[u]
                 return out[::-1]
             done.add(u)
-            ux, uy = xy[u]
+            d = dist[u]
+            ux, uy = coords(u)
             for v in data.getEdges(u):
-                vx, vy = xy[v]
+                if v in done:
+                    continue
+                vx, vy = coords(v)
                 nd = d + segment_cost(grid, ux, uy, vx, vy)
                 if nd < dist.get(v, inf):
                     dist[v] = nd
                     parent[v] = u
-                    heappush(frontier, (nd, v))
+                    heappush(frontier, (nd + (abs(vx - gx) + abs(vy - gy)) * low, v))
         # The solve reported an exact solution, so this is unreachable unless OMPL's
         # roadmap is directed; fall back to the planner's own path.
         return [(st[0], st[1]) for st in self._setup.getSolutionPath().getStates()]
-
-    def _cost_of(self, cells: list[Cell]) -> float:
-        g = self._grid
-        return float(sum(g.cost[r * g.width + c] for r, c in cells[1:]))
 
     def _solve(self):
         """Feasibility (and FMT*): until the first exact solution, at most ``feasibility_time_s``.

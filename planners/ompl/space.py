@@ -13,7 +13,7 @@ from math import inf
 
 import ompl.base as ob
 
-from planners.ompl.grid import traverse
+from planners.ompl.grid import segment_free
 
 
 class GridState:
@@ -65,11 +65,63 @@ class GridMotionValidator(ob.MotionValidator):
 
     def checkMotion(self, s1, s2) -> bool:
         g = self._grid
-        free, width = g.free, g.width
-        for r, c in traverse(s1[0], s1[1], s2[0], s2[1], free, width, g.height):
-            if not free[r * width + c]:
-                return False
+        return motion_free(g.free, g.width, g.height, s1[0], s1[1], s2[0], s2[1])
+
+
+def motion_free(free: bytearray, width: int, height: int, x0: float, y0: float, x1: float,
+                y1: float) -> bool:
+    """:func:`planners.ompl.grid.segment_free` without building the cell list (early exit).
+
+    Same traversal: cells in crossing order, and at an exact corner crossing the
+    motion is valid if either side cell is free (the path goes round by it).
+    """
+    c, r = int(x0), int(y0)
+    c = width - 1 if c >= width else c
+    r = height - 1 if r >= height else r
+    if not free[r * width + c]:
+        return False
+    c1, r1 = int(x1), int(y1)
+    c1 = width - 1 if c1 >= width else c1
+    r1 = height - 1 if r1 >= height else r1
+    if c == c1 and r == r1:
         return True
+    dx, dy = x1 - x0, y1 - y0
+    if dx > 0:
+        step_c, t_x, t_dx = 1, (c + 1 - x0) / dx, 1.0 / dx
+    elif dx < 0:
+        step_c, t_x, t_dx = -1, (c - x0) / dx, -1.0 / dx
+    else:
+        step_c, t_x, t_dx = 0, inf, inf
+    if dy > 0:
+        step_r, t_y, t_dy = 1, (r + 1 - y0) / dy, 1.0 / dy
+    elif dy < 0:
+        step_r, t_y, t_dy = -1, (r - y0) / dy, -1.0 / dy
+    else:
+        step_r, t_y, t_dy = 0, inf, inf
+    for _ in range(abs(c1 - c) + abs(r1 - r) + 2):
+        if r == r1 and c == c1:
+            return True
+        if t_x < t_y:
+            c += step_c
+            t_x += t_dx
+        elif t_y < t_x:
+            r += step_r
+            t_y += t_dy
+        else:  # exactly through a corner: one free side cell suffices
+            cx, ry = c + step_c, r + step_r
+            x_ok = 0 <= cx < width and free[r * width + cx]
+            y_ok = 0 <= ry < height and free[ry * width + c]
+            if not (x_ok or y_ok):
+                return False
+            c, r = cx, ry
+            t_x += t_dx
+            t_y += t_dy
+        if not (0 <= r < height and 0 <= c < width):
+            break
+        if not free[r * width + c]:
+            return False
+    # Floating-point drift past the end: fall back to the list-building traversal.
+    return segment_free(x0, y0, x1, y1, free, width, height)
 
 
 class GridCostObjective(ob.OptimizationObjective):
