@@ -16,25 +16,25 @@ class OMPLConfig:
     optimizing_time_s: float = 0.002
     """Time per solve round for anytime optimizing planners (RRT*, PRM*, BIT*); rounds repeat until a solution exists (not the paper's; 2 ms gives costs within ~1 % of A* on 10x10)."""
     motion_check: str = "grid"
-    """Motion validity: "grid" (exact grid traversal, one call per motion) or "discrete" (OMPL's sampled check at motion_resolution)."""
+    """Motion validity: "grid" (exact grid traversal, one call per motion) or "discrete" (OMPL's sampled check at motion_resolution) (not the paper's: it uses only A*)."""
     motion_resolution: float = 0.01
-    """Sampled motion-check resolution as a fraction of the space extent (used when motion_check = "discrete")."""
+    """Sampled motion-check resolution as a fraction of the space extent (used when motion_check = "discrete") (not the paper's: it uses only A*)."""
     reuse_paths: bool = True
-    """Return the rest of the previous path, without calling OMPL, while map, goal and costs are unchanged and the agent is on it."""
+    """Return the rest of the previous path, without calling OMPL, while map, goal and costs are unchanged and the agent is on it (not the paper's: it uses only A*)."""
     precheck_reachable: bool = True
-    """Answer "no path" at once when a grid flood fill finds start and goal disconnected (sampling planners cannot prove it)."""
+    """Answer "no path" at once when a grid flood fill finds start and goal disconnected (sampling planners cannot prove it) (not the paper's: it uses only A*)."""
     fmt_samples: int = 30
-    """FMT* samples per query, its budget (OMPL's default 1000 is sized for larger spaces; 30 suits 10x10)."""
+    """FMT* samples per query, its budget (OMPL's default 1000 is sized for larger spaces; 30 suits 10x10) (not the paper's: it uses only A*)."""
     fmt_radius_multiplier: float = 0.7
-    """FMT* neighbourhood size relative to the asymptotically optimal k (OMPL's default 1.1; 0.7 halves the time)."""
+    """FMT* neighbourhood size relative to the asymptotically optimal k (OMPL's default 1.1; 0.7 halves the time) (not the paper's: it uses only A*)."""
     prm_max_nearest_neighbors: int = 5
-    """PRM's connection attempts per new milestone (OMPL's default 10; 5 halves the time on 10x10)."""
+    """PRM's connection attempts per new milestone (OMPL's default 10; 5 halves the time on 10x10) (not the paper's: it uses only A*)."""
     bitstar_samples_per_batch: int = 100
-    """BIT* samples per batch (OMPL's default)."""
+    """BIT* samples per batch (OMPL's default) (not the paper's: it uses only A*)."""
     fresh_planner: bool = True
-    """Build a new OMPL planner object for every query instead of clearing the previous one (no state carried between queries)."""
+    """Build a new OMPL planner object for every query instead of clearing the previous one (no state carried between queries) (not the paper's: it uses only A*)."""
     verbose: bool = False
-    """Let OMPL print to the console."""
+    """Let OMPL print to the console (not the paper's: it uses only A*)."""
 
     def __post_init__(self) -> None:
         if self.motion_check not in MOTION_CHECKS:
