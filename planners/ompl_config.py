@@ -25,6 +25,8 @@ class OMPLConfig:
     """Answer "no path" at once when a grid flood fill finds start and goal disconnected (sampling planners cannot prove it) (not the paper's: it uses only A*)."""
     fmt_samples: int = 30
     """FMT* samples per query, its budget (OMPL's default 1000 is sized for larger spaces; 30 suits 10x10) (not the paper's: it uses only A*)."""
+    fmt_retry_s: float = 0.05
+    """FMT* time per attempt; an attempt without a solution is retried with fresh samples (not the paper's: it uses only A*)."""
     fmt_radius_multiplier: float = 0.7
     """FMT* neighbourhood size relative to the asymptotically optimal k (OMPL's default 1.1; 0.7 halves the time) (not the paper's: it uses only A*)."""
     prm_max_nearest_neighbors: int = 5
@@ -39,7 +41,8 @@ class OMPLConfig:
     def __post_init__(self) -> None:
         if self.motion_check not in MOTION_CHECKS:
             raise ValueError(f"ompl.motion_check = {self.motion_check!r}; accepted: {', '.join(MOTION_CHECKS)}")
-        for name in ("feasibility_time_s", "optimizing_time_s", "motion_resolution", "fmt_radius_multiplier"):
+        for name in ("feasibility_time_s", "optimizing_time_s", "motion_resolution", "fmt_radius_multiplier",
+                     "fmt_retry_s"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"ompl.{name} must be > 0, got {getattr(self, name)!r}")
         for name in ("fmt_samples", "bitstar_samples_per_batch", "prm_max_nearest_neighbors"):

@@ -241,7 +241,10 @@ class OMPLPlanner:
         return [(st[0], st[1]) for st in self._setup.getSolutionPath().getStates()]
 
     def _solve(self):
-        """Feasibility (and FMT*): until the first exact solution, at most ``feasibility_time_s``.
+        """Feasibility: until the first exact solution, at most ``feasibility_time_s``.
+
+        FMT*: one run over ``fmt_samples`` samples, retried with a fresh sample set
+        after ``fmt_retry_s`` without a solution, at most ``feasibility_time_s``.
 
         Optimizing: rounds of ``optimizing_time_s``, each resuming the previous tree or
         roadmap, until a round ends with an exact solution or ``feasibility_time_s`` has
@@ -249,10 +252,18 @@ class OMPLPlanner:
         """
         cfg = self.config
         ss = self._setup
-        return self._solve_rounds(cfg, ss)
-
-    def _solve_rounds(self, cfg: OMPLConfig, ss):
-        if not self.optimizing or not self.anytime:
+        if self.optimizing and not self.anytime:
+            # FMT*: a run that found nothing in fmt_retry_s usually has an unlucky sample
+            # set; a fresh planner draws a new one (until feasibility_time_s).
+            deadline = time.perf_counter() + cfg.feasibility_time_s
+            while True:
+                left = deadline - time.perf_counter()
+                status = ss.solve(ob.timedPlannerTerminationCondition(min(cfg.fmt_retry_s, max(left, 0.0))))
+                if ss.haveExactSolutionPath() or left <= cfg.fmt_retry_s:
+                    return status
+                self._new_planner()
+                ss.clear()
+        if not self.optimizing:
             return ss.solve(ob.plannerOrTerminationCondition(
                 ob.timedPlannerTerminationCondition(cfg.feasibility_time_s),
                 ob.exactSolnPlannerTerminationCondition(ss.getProblemDefinition())))
