@@ -266,3 +266,16 @@ def test_lidar_generator_trains_and_predicts_with_12_channels():
     snaps = make_snapshots(1, (0.5,), 0, sensors=sensors)
     assert snaps.lidar.shape == (4, 2, 10, 10)
     assert 0.0 <= evaluate_model(model, snaps, samples=2)["unknown_cell_accuracy"] <= 100.0
+
+
+def test_a_confident_goal_logit_keeps_the_loss_and_its_gradient_finite():
+    """p_goal rounds to exactly 1.0 in float32 here; log(1 - p) of the probability would be -inf."""
+    logits = torch.zeros(1, 2, 5, 100)
+    logits[:, :, GOAL, 5] = 120.0
+    logits[:, :, 0, 7] = -200.0
+    logits.requires_grad_(True)
+    target, known, _, d_logit = _loss_inputs(logits)
+    terms = generator_loss(GANConfig(), logits, target, known, torch.tensor([[True, False]]), d_logit)
+    terms["total"].sum().backward()
+    assert all(bool(torch.isfinite(v).all()) for v in terms.values())
+    assert bool(torch.isfinite(logits.grad).all())

@@ -32,17 +32,24 @@ TERMS = ("total", "adv", "recon_unknown", "recon_known", "goal", "goal_bce", "go
 
 def _masked_mean(values: Tensor, mask: Tensor) -> Tensor:
     """Mean of ``values`` over ``mask`` per seed: (K, B, N) -> (K,)."""
-    m = mask.to(values.dtype)
-    return (values * m).sum((1, 2)) / m.sum((1, 2)).clamp(min=1.0)
+    # where, not multiply: a non-finite value outside the mask must not turn the mean into NaN.
+    total = torch.where(mask, values, torch.zeros((), dtype=values.dtype)).sum((1, 2))
+    return total / mask.sum((1, 2)).clamp(min=1).to(values.dtype)
 
 
-def goal_terms(probs_goal: Tensor, target_goal: Tensor, known: Tensor, goal_known: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+def goal_terms(probs_goal: Tensor, target_goal: Tensor, known: Tensor, goal_known: Tensor,
+               log_p: Tensor | None = None, log_not_p: Tensor | None = None) -> tuple[Tensor, Tensor, Tensor]:
     """(bce, entropy, sum) parts of the goal term, each (K,).
 
-    probs_goal, target_goal, known: (K, B, H*W); goal_known: (K, B) bool.
+    probs_goal, target_goal, known: (K, B, H*W); goal_known: (K, B) bool.  ``log_p`` and
+    ``log_not_p`` (log p_goal and log(1 - p_goal)) are taken from the log-softmax when
+    given: a confident generator drives p_goal to exactly 0 or 1 in float32, where
+    log(p) or log(1 - p) of the probability itself is infinite (and training turns NaN).
     """
-    p = probs_goal.clamp(_EPS, 1.0 - _EPS)
-    bce = -(target_goal * torch.log(p) + (1.0 - target_goal) * torch.log1p(-p))
+    if log_p is None or log_not_p is None:
+        p = probs_goal.clamp(_EPS, 1.0 - _EPS)
+        log_p, log_not_p = torch.log(p), torch.log1p(-p)
+    bce = -(target_goal * log_p + (1.0 - target_goal) * log_not_p)
     bce = _masked_mean(bce, known & goal_known.unsqueeze(-1))
     total = probs_goal.sum(-1)
     q = probs_goal / total.unsqueeze(-1).clamp(min=_EPS)
@@ -64,7 +71,10 @@ def generator_loss(cfg: GANConfig, logits: Tensor, target: Tensor, known: Tensor
     unknown_ce = _masked_mean(ce, ~known)
     known_ce = _masked_mean(ce, known)
     probs_goal = logp[:, :, GOAL].exp()
-    g_bce, g_ent, g_sum = goal_terms(probs_goal, (target == GOAL).to(logits.dtype), known, goal_known)
+    others = [c for c in range(logits.shape[2]) if c != GOAL]
+    log_not_goal = torch.logsumexp(logp[:, :, others], dim=2)   # log(1 - p_goal), stable
+    g_bce, g_ent, g_sum = goal_terms(probs_goal, (target == GOAL).to(logits.dtype), known, goal_known,
+                                     logp[:, :, GOAL], log_not_goal)
     goal = g_bce + cfg.goal_entropy_weight * g_ent + cfg.goal_sum_weight * g_sum
     adv = F.binary_cross_entropy_with_logits(d_logit, torch.ones_like(d_logit), reduction="none").mean((1, 2))
     total = (cfg.weight_adv * adv + cfg.weight_unknown * unknown_ce + cfg.weight_known * known_ce

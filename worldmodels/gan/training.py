@@ -38,6 +38,10 @@ from worldmodels.gan.networks import (Discriminator, Generator, discriminator_fo
                                       generator_shapes, init_params, sparse_first_layer)
 
 
+class NonFiniteLoss(RuntimeError):
+    """A loss turned NaN or infinite: training stops instead of saving broken weights."""
+
+
 def stream_seed(base: int, seed: int, purpose: str, *parts: int) -> int:
     return derive_seed(base, GAN_TRAIN, int(seed), purpose, *parts)
 
@@ -245,6 +249,10 @@ class EnsembleTrainer(_TrainerBase):
                 acc_g += torch.stack([terms[name].detach() for name in TERMS])
                 n_g += 1
             self.batch_counter += 1
+        if not (bool(torch.isfinite(acc_g).all()) and bool(torch.isfinite(acc_d).all())):
+            bad = [s for i, s in enumerate(self.seeds) if not bool(torch.isfinite(acc_g[:, i]).all())]
+            raise NonFiniteLoss(f"GAN training diverged in epoch {epoch + 1} (non-finite loss, seeds {bad}); "
+                                "the last saved checkpoint is intact")
         g_mean = (acc_g / max(n_g, 1)).T.tolist()
         d_mean = (acc_d / max(n_d, 1)).tolist()
         return [{**dict(zip(TERMS, g_mean[i])), "d": d_mean[i], "samples": n} for i in range(k_n)]
