@@ -26,7 +26,7 @@ class OMPLConfig:
     fmt_samples: int = 30
     """FMT* samples per query, its budget (OMPL's default 1000 is sized for larger spaces; 30 suits 10x10) (not the paper's: it uses only A*)."""
     fmt_retry_s: float = 0.05
-    """FMT* time per attempt; an attempt without a solution is retried with fresh samples (not the paper's: it uses only A*)."""
+    """FMT* time for its first attempt; a failed attempt is retried with twice the samples and time (not the paper's: it uses only A*)."""
     fmt_radius_multiplier: float = 0.7
     """FMT* neighbourhood size relative to the asymptotically optimal k (OMPL's default 1.1; 0.7 halves the time) (not the paper's: it uses only A*)."""
     prm_max_nearest_neighbors: int = 5

@@ -74,6 +74,7 @@ class OMPLPlanner:
         self._setup = None
         self._planner = None
         self._needs_new_planner = True
+        self._attempt = 0  # FMT* retry index: samples scale by 2 ** attempt
         self._last: tuple | None = None  # (map key, goal, costs, cells, entry cost per cell)
         self.stats = {"queries": 0, "ompl_calls": 0, "reused": 0, "repaired": 0, "rejected": 0,
                       "unreachable": 0}
@@ -243,8 +244,9 @@ class OMPLPlanner:
     def _solve(self):
         """Feasibility: until the first exact solution, at most ``feasibility_time_s``.
 
-        FMT*: one run over ``fmt_samples`` samples, retried with a fresh sample set
-        after ``fmt_retry_s`` without a solution, at most ``feasibility_time_s``.
+        FMT*: one run over ``fmt_samples`` samples; after ``fmt_retry_s`` without a
+        solution, a fresh run with twice the samples and time, and so on, at most
+        ``feasibility_time_s`` in all (so larger maps get the samples they need).
 
         Optimizing: rounds of ``optimizing_time_s``, each resuming the previous tree or
         roadmap, until a round ends with an exact solution or ``feasibility_time_s`` has
@@ -256,13 +258,20 @@ class OMPLPlanner:
             # FMT*: a run that found nothing in fmt_retry_s usually has an unlucky sample
             # set; a fresh planner draws a new one (until feasibility_time_s).
             deadline = time.perf_counter() + cfg.feasibility_time_s
-            while True:
-                left = deadline - time.perf_counter()
-                status = ss.solve(ob.timedPlannerTerminationCondition(min(cfg.fmt_retry_s, max(left, 0.0))))
-                if ss.haveExactSolutionPath() or left <= cfg.fmt_retry_s:
-                    return status
-                self._new_planner()
-                ss.clear()
+            try:
+                while True:
+                    left = deadline - time.perf_counter()
+                    slice_s = cfg.fmt_retry_s * 2 ** self._attempt
+                    status = ss.solve(ob.timedPlannerTerminationCondition(min(slice_s, max(left, 0.0))))
+                    if ss.haveExactSolutionPath() or left <= slice_s:
+                        return status
+                    self._attempt += 1  # twice the samples (and time) on each retry
+                    self._new_planner()
+                    ss.clear()
+            finally:
+                if self._attempt:
+                    self._attempt = 0
+                    self._needs_new_planner = True
         if not self.optimizing:
             return ss.solve(ob.plannerOrTerminationCondition(
                 ob.timedPlannerTerminationCondition(cfg.feasibility_time_s),

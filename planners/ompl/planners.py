@@ -98,7 +98,7 @@ class FMTstar(OMPLPlanner):
     anytime = False
 
     def _configure(self, planner) -> None:
-        planner.setNumSamples(self.config.fmt_samples)
+        planner.setNumSamples(self.config.fmt_samples * 2 ** self._attempt)
         planner.setRadiusMultiplier(self.config.fmt_radius_multiplier)
 
 
