@@ -5,8 +5,9 @@ paper's worlds, sensing and rewards, memory input), same settings: one
 gradient update per environment step (train_freq 1), batch 32, buffer 10,000,
 target sync 1,000, Adam 1e-4, γ 0.99, one torch thread each.  SB3 runs its
 default implementation (PyTorch's default Adam, Huber loss, gradient clipping).
-Both measure environment steps per second after learning has started; the
-two alternate (ours, SB3, ours, SB3, ...) so machine load affects both alike.
+Both measure environment steps per second after learning has started, per
+wall-clock second and per CPU second of this process (the fairer figure on a
+shared machine); the two alternate (ours, SB3, ours, SB3, ...).
 
     python tests/benchmarks/bench_dqn.py [--seconds 20] [--rounds 2]
     python -m pytest tests/benchmarks/bench_dqn.py -m benchmark -s
@@ -37,10 +38,11 @@ def ours_steps_per_s(seconds: float, cfg: DQNConfig, state: dict) -> float:
         tr = state[cfg] = DQNTrainer(cfg, "memory", 1)
         while tr.env_steps < WARMUP + 200:
             tr.train(until=tr.episodes_done + 1)
-    steps0, t0 = tr.env_steps, time.perf_counter()
+    steps0, t0, c0 = tr.env_steps, time.perf_counter(), time.process_time()
     while time.perf_counter() - t0 < seconds:
         tr.train(until=tr.episodes_done + cfg.n_envs)
-    return (tr.env_steps - steps0) / (time.perf_counter() - t0)
+    steps = tr.env_steps - steps0
+    return steps / (time.perf_counter() - t0), steps / (time.process_time() - c0)
 
 
 def _sb3_env(cfg: DQNConfig):
@@ -99,11 +101,11 @@ def sb3_steps_per_s(seconds: float, state: dict) -> float:
     if model is None:
         model = state["sb3"] = _sb3_model(BENCH_CFG)
         model.learn(WARMUP + 200)
-    chunk, steps, t0 = 50, 0, time.perf_counter()
+    chunk, steps, t0, c0 = 50, 0, time.perf_counter(), time.process_time()
     while time.perf_counter() - t0 < seconds:
         model.learn(chunk, reset_num_timesteps=False)
         steps += chunk
-    return steps / (time.perf_counter() - t0)
+    return steps / (time.perf_counter() - t0), steps / (time.process_time() - c0)
 
 
 def run(seconds: float = 20.0, rounds: int = 2) -> dict[str, float]:
@@ -114,20 +116,28 @@ def run(seconds: float = 20.0, rounds: int = 2) -> dict[str, float]:
         "ours fp32 (n_envs 4, fused Adam, FTZ)": replace(BENCH_CFG, bf16=False),
     }
     state: dict = {}
-    results: dict[str, list[float]] = {name: [] for name in [*variants, "sb3 default"]}
+    names = [*variants, "sb3 default"]
+    wall: dict[str, list[float]] = {name: [] for name in names}
+    cpu: dict[str, list[float]] = {name: [] for name in names}
     for _ in range(rounds):
         for name, cfg in variants.items():
             torch.set_flush_denormal(True)  # part of our trainer (DQNTrainer sets it too)
-            results[name].append(ours_steps_per_s(seconds, cfg, state))
+            w, c = ours_steps_per_s(seconds, cfg, state)
+            wall[name].append(w)
+            cpu[name].append(c)
         torch.set_flush_denormal(False)
-        results["sb3 default"].append(sb3_steps_per_s(seconds, state))
-    means = {name: float(np.mean(v)) for name, v in results.items()}
-    base = means["sb3 default"]
+        w, c = sb3_steps_per_s(seconds, state)
+        wall["sb3 default"].append(w)
+        cpu["sb3 default"].append(c)
+    means = {name: float(np.mean(v)) for name, v in wall.items()}
+    cpu_means = {name: float(np.mean(v)) for name, v in cpu.items()}
     print(f"env steps/s, train_freq 1, batch 32, 1 torch thread, {rounds} rounds x {seconds:.0f} s")
-    for name, v in means.items():
-        print(f"  {name:42s} {v:8.1f}  ({v / base:4.2f}x SB3)   rounds: "
-              + ", ".join(f"{x:.1f}" for x in results[name]))
-    return means
+    print("  per wall-clock second (depends on machine load) | per CPU second of the process")
+    for name in names:
+        print(f"  {name:40s} {means[name]:7.1f} ({means[name] / means['sb3 default']:4.2f}x SB3)"
+              f" | {cpu_means[name]:7.1f} ({cpu_means[name] / cpu_means['sb3 default']:4.2f}x SB3)"
+              "   rounds (wall): " + ", ".join(f"{x:.1f}" for x in wall[name]))
+    return {**means, **{f"cpu:{k}": v for k, v in cpu_means.items()}}
 
 
 @pytest.mark.benchmark
