@@ -16,7 +16,6 @@ from prism_plan.tiles import ACTIONS, EAST, EMPTY, GOAL, NORTH, SOUTH, WALL, WES
 from prism_plan.worlds import World
 
 
-
 @pytest.fixture(autouse=True)
 def _one_torch_thread():
     # Several torch threads on two shared cores oversubscribe them (10x slower here).

@@ -9,8 +9,14 @@ import pytest
 import torch
 from click.testing import CliRunner
 
-from planners.dqn.checkpoints import (CheckpointError, checkpoint_path, load_checkpoint,
-                                      load_training_state, save_checkpoint, sidecar_path)
+from planners.dqn.checkpoints import (
+    CheckpointError,
+    checkpoint_path,
+    load_checkpoint,
+    load_training_state,
+    save_checkpoint,
+    sidecar_path,
+)
 from planners.dqn.network import QNetwork
 from planners.dqn.policy import DQNGANPolicy, DQNMemoryPolicy, DQNNoMemoryPolicy
 from planners.dqn.training import parse_seeds, train_checkpoints

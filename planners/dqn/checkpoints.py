@@ -122,5 +122,5 @@ def load_training_state(path: str | Path) -> dict[str, Any]:
     try:
         # Our own file (written by save_training_state): it holds NumPy arrays and RNG states.
         return torch.load(path, map_location="cpu", weights_only=False)
-    except Exception as exc:  # any unpickling failure means a corrupt file
+    except Exception as exc:  # noqa: BLE001 - any unpickling failure means a corrupt file
         raise CheckpointError(f"DQN training state {str(path)!r} is corrupt: {exc}") from None

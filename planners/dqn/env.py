@@ -16,12 +16,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planners.dqn.config import DQNConfig
 from prism_plan.memory import Memory
 from prism_plan.sensing import SensorConfig, sense
 from prism_plan.tiles import ACTIONS, WALL, Cell
 from prism_plan.worlds import World
-
-from planners.dqn.config import DQNConfig
 
 
 def reward(cfg: DQNConfig, *, bumped: bool, reached_goal: bool) -> float:

@@ -20,10 +20,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from prism_plan.interfaces import PluginContext, View
-
 from planners.dqn.checkpoints import DEFAULT_DIR, checkpoint_path, load_checkpoint
 from planners.dqn.network import QNetwork, encode_state
+from prism_plan.interfaces import PluginContext, View
 
 
 class DQNPolicy:

@@ -17,16 +17,20 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from planners.dqn.checkpoints import (
+    DEFAULT_DIR,
+    checkpoint_path,
+    load_checkpoint,
+    load_training_state,
+)
+from planners.dqn.network import QNetwork
+from planners.dqn.policy import DQNMemoryPolicy, DQNNoMemoryPolicy
+from planners.dqn.training import DEFAULT_STATE_DIR, state_path
 from prism_plan.config import PAPER_LEVELS, load_config
 from prism_plan.navigation import run_episode
 from prism_plan.seeds import agent_seed, rng, world_seed
 from prism_plan.worlds import generate_world
 from worldmodels.memory_only import MemoryOnlyWorldModel
-
-from planners.dqn.checkpoints import DEFAULT_DIR, checkpoint_path, load_checkpoint, load_training_state
-from planners.dqn.network import QNetwork
-from planners.dqn.policy import DQNMemoryPolicy, DQNNoMemoryPolicy
-from planners.dqn.training import DEFAULT_STATE_DIR, state_path
 
 
 class _Recording:

@@ -23,14 +23,13 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from prism_plan.seeds import DQN_TRAIN, derive_seed
-from prism_plan.sensing import SensorConfig
-from prism_plan.worlds import World, WorldConfig, generate_world
-
 from planners.dqn.config import DQNConfig
 from planners.dqn.env import NavigationEnv
 from planners.dqn.network import INPUTS, QNetwork, encode_states
 from planners.dqn.replay import ReplayBuffer
+from prism_plan.seeds import DQN_TRAIN, derive_seed
+from prism_plan.sensing import SensorConfig
+from prism_plan.worlds import World, WorldConfig, generate_world
 
 #: DQNConfig fields that do not change what is learned (a run may resume with other values).
 NOT_LEARNING = ("episodes", "checkpoint_every", "checkpoint_dir", "target_values")
@@ -97,7 +96,6 @@ class DQNTrainer:
         """One gradient step on a uniformly sampled minibatch; returns the loss."""
         b = self.buffer.sample(self.cfg.batch_size, self.rng)
         s = encode_states(torch.from_numpy(b["tiles"]), torch.from_numpy(b["pos"]))
-        s2 = encode_states(torch.from_numpy(b["next_tiles"]), torch.from_numpy(b["next_pos"]))
         a = torch.from_numpy(b["action"]).unsqueeze(1)
         r = torch.from_numpy(b["reward"])
         done = torch.from_numpy(b["done"])

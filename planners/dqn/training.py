@@ -18,11 +18,15 @@ from typing import Any
 
 import torch
 
-from prism_plan.config import Config
-
-from planners.dqn.checkpoints import (DEFAULT_DIR, checkpoint_path, load_training_state,
-                                      save_checkpoint, save_training_state)
+from planners.dqn.checkpoints import (
+    DEFAULT_DIR,
+    checkpoint_path,
+    load_training_state,
+    save_checkpoint,
+    save_training_state,
+)
 from planners.dqn.trainer import DQNTrainer, _plain
+from prism_plan.config import Config
 
 DEFAULT_STATE_DIR = Path("runs") / "dqn"
 
@@ -60,7 +64,7 @@ def checkpoint_meta(trainer: DQNTrainer) -> dict[str, Any]:
         "config": {"dqn": _plain(asdict(cfg)), "world": asdict(trainer.world_cfg),
                    "sensors": asdict(trainer.sensors)},
         "torch": torch.__version__,
-        "written": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "written": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "curve": trainer.curve,
     }
 
@@ -110,7 +114,7 @@ def train_checkpoints(config: Config, inputs: Sequence[str], seeds: Sequence[int
     try:
         while any(t.episodes_done < cfg.episodes for t in trainers):
             if (Path(state_dir) / "STOP").exists() or (
-                    deadline is not None and _dt.datetime.now(_dt.timezone.utc) >= deadline):
+                    deadline is not None and _dt.datetime.now(_dt.UTC) >= deadline):
                 break
             for tr in trainers:
                 if tr.episodes_done >= cfg.episodes:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 import torch
 
-from prism_plan.config import load_config, PROFILES
+from prism_plan.config import PROFILES, load_config
 from prism_plan.errors import user_errors
 
 GROUP = "train"
@@ -38,10 +38,10 @@ GROUP = "train"
 def command(inputs, seeds, profile, config_path, out_dir, state_dir, resume, threads, dtype,
             progress, deadline):
     """Train DQN checkpoints (paper: 2,000 episodes each, five seeds per input)."""
+    import datetime as dt
+
     from planners.dqn.checkpoints import DEFAULT_DIR
     from planners.dqn.training import parse_seeds, train_checkpoints
-
-    import datetime as dt
 
     stop_at = None
     if deadline is not None:
@@ -50,7 +50,7 @@ def command(inputs, seeds, profile, config_path, out_dir, state_dir, resume, thr
         except ValueError:
             raise ValueError(f"--deadline must be an ISO time such as 2026-12-12T10:30Z, got {deadline!r}") from None
         if stop_at.tzinfo is None:
-            stop_at = stop_at.replace(tzinfo=dt.timezone.utc)
+            stop_at = stop_at.replace(tzinfo=dt.UTC)
     torch.set_num_threads(threads)
     config = load_config(profile, config_path)
     seed_list = parse_seeds(seeds)
