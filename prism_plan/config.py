@@ -80,7 +80,6 @@ PROFILES: dict[str, dict[str, dict[str, Any]]] = {
         "gan": {"epochs": 2, "initial_samples": 64, "refresh_samples": 32, "refresh_every": 1,
                 "checkpoint_every": 1},
         "dqn": {"episodes": 3, "max_steps": 30, "learning_starts": 16, "batch_size": 8},
-        "ompl": {"optimizing_time_s": 0.01},
     },
 }
 
