@@ -23,8 +23,9 @@ from worldmodels.gan.training import EnsembleTrainer
 
 STATE = "state"
 
-#: Config fields that may differ between a run and its resumption.
-_RESUMABLE = {"epochs", "checkpoint_every", "checkpoint_dir", "logit_jitter", "goal_clamp"}
+#: Config fields that may differ between a run and its resumption (not epochs: it sets the
+#: instance-noise anneal).
+_RESUMABLE = {"checkpoint_every", "checkpoint_dir", "logit_jitter", "goal_clamp"}
 
 
 def _plain(obj: Any) -> Any:
