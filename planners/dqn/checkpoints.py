@@ -57,7 +57,7 @@ def save_checkpoint(path: str | Path, net: QNetwork, meta: dict[str, Any],
                     dtype: torch.dtype = torch.float16) -> Path:
     """Write the weights (cast to ``dtype``) and the sidecar; returns the weights path."""
     path = Path(path)
-    tensors = {k: v.detach().to(dtype).contiguous() for k, v in net.state_dict().items()}
+    tensors = {k: v.detach().to("cpu", dtype).contiguous() for k, v in net.state_dict().items()}
     blob = st_save(tensors, metadata={"format": FORMAT})
     meta = dict(meta, format=FORMAT, dtype=str(dtype).removeprefix("torch."),
                 size=net.size, weights_sha256=hashlib.sha256(blob).hexdigest())

@@ -36,18 +36,32 @@ NOT_LEARNING = ("episodes", "checkpoint_every", "checkpoint_dir", "target_values
 CURVE_KEYS = ("episode", "return", "success", "steps", "epsilon", "loss")
 
 
-def bf16_supported() -> bool:
+def bf16_supported(device: torch.device | None = None) -> bool:
+    if device is not None and device.type == "cuda":
+        return bool(torch.cuda.is_bf16_supported())
     try:
         return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
     except (AttributeError, RuntimeError):
         return False
 
 
+def resolve_device(name: str = "auto") -> torch.device:
+    """``auto``: the GPU when one is present, else the CPU."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if name not in ("cpu", "cuda") and not name.startswith("cuda:"):
+        raise ValueError(f"device must be auto, cpu or cuda[:N], got {name!r}")
+    if name.startswith("cuda") and not torch.cuda.is_available():
+        raise ValueError(f"device {name!r} was asked for but no CUDA GPU is available")
+    return torch.device(name)
+
+
 class DQNTrainer:
     """Trains one checkpoint: one input kind, one seed."""
 
     def __init__(self, cfg: DQNConfig, input_kind: str, seed: int, *, base_seed: int = 0,
-                 world: WorldConfig | None = None, sensors: SensorConfig | None = None) -> None:
+                 world: WorldConfig | None = None, sensors: SensorConfig | None = None,
+                 device: str | torch.device = "cpu") -> None:
         if input_kind not in INPUTS:
             raise ValueError(f"DQN input must be one of {', '.join(INPUTS)}, got {input_kind!r}")
         torch.set_flush_denormal(True)  # Adam's moments decay into denormals, which are slow
@@ -58,7 +72,9 @@ class DQNTrainer:
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(derive_seed(self.key, "init"))
             self.online = QNetwork(self.world_cfg.size)
-        self.use_bf16 = cfg.bf16 and bf16_supported()
+        self.device = device if isinstance(device, torch.device) else resolve_device(device)
+        self.online.to(self.device)
+        self.use_bf16 = cfg.bf16 and bf16_supported(self.device)
         self.target = copy.deepcopy(self.online).requires_grad_(False)
         self.sync_target()
         self.opt = torch.optim.Adam(self.online.parameters(), lr=cfg.lr, fused=True)
@@ -89,18 +105,19 @@ class DQNTrainer:
         return generate_world(self.world_cfg.size, level, g, self.world_cfg), g
 
     def _autocast(self) -> torch.autocast:
-        return torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.use_bf16)
+        return torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.use_bf16)
 
     # -- learning ---------------------------------------------------------------------------
     def update(self) -> float:
         """One gradient step on a uniformly sampled minibatch; returns the loss."""
         b = self.buffer.sample(self.cfg.batch_size, self.rng)
-        s = encode_states(torch.from_numpy(b["tiles"]), torch.from_numpy(b["pos"]))
-        a = torch.from_numpy(b["action"]).unsqueeze(1)
-        r = torch.from_numpy(b["reward"])
-        done = torch.from_numpy(b["done"])
+        dev = self.device
+        s = encode_states(torch.from_numpy(b["tiles"]), torch.from_numpy(b["pos"])).to(dev)
+        a = torch.from_numpy(b["action"]).unsqueeze(1).to(dev)
+        r = torch.from_numpy(b["reward"]).to(dev)
+        done = torch.from_numpy(b["done"]).to(dev)
         if self.cache_targets:
-            q_next = torch.from_numpy(b["next_value"])
+            q_next = torch.from_numpy(b["next_value"]).to(dev)
         else:
             q_next = self.target_values(b["next_tiles"], b["next_pos"])
         with self._autocast():
@@ -122,13 +139,14 @@ class DQNTrainer:
         with torch.no_grad():
             # The target net is frozen between syncs: under bf16 it is kept cast, once per sync.
             x = encode_states(torch.from_numpy(tiles), torch.from_numpy(positions))
-            return self.target(x.to(self._target_dtype)).float().max(dim=1).values
+            x = x.to(self.device, self._target_dtype)
+            return self.target(x).float().max(dim=1).values
 
     def _refresh_cached_targets(self) -> None:
         b = self.buffer
         for lo in range(0, b.size, 256):
             hi = min(lo + 256, b.size)
-            b.next_value[lo:hi] = self.target_values(b.next_tiles[lo:hi], b.next_pos[lo:hi]).numpy()
+            b.next_value[lo:hi] = self.target_values(b.next_tiles[lo:hi], b.next_pos[lo:hi]).cpu().numpy()
 
     def sync_target(self) -> None:
         """Copy the online weights into the target network (kept in bf16 under bf16)."""
@@ -139,8 +157,9 @@ class DQNTrainer:
 
     def greedy(self, tiles: np.ndarray, positions: np.ndarray) -> np.ndarray:
         with torch.inference_mode(), self._autocast():
-            q = self.online(encode_states(torch.from_numpy(tiles), torch.from_numpy(positions)))
-        return q.float().argmax(dim=1).numpy()
+            x = encode_states(torch.from_numpy(tiles), torch.from_numpy(positions)).to(self.device)
+            q = self.online(x)
+        return q.float().argmax(dim=1).cpu().numpy()
 
     # -- the loop ---------------------------------------------------------------------------
     def train(self, until: int | None = None,
@@ -181,7 +200,8 @@ class DQNTrainer:
             results = [self.envs[i].step(int(actions[j])) for j, i in enumerate(idx)]
             next_tiles = np.stack([self.envs[i].state() for i in idx])
             next_pos = np.array([self.envs[i].pos for i in idx], dtype=np.int64)
-            next_values = self.target_values(next_tiles, next_pos).numpy() if self.cache_targets else None
+            next_values = (self.target_values(next_tiles, next_pos).cpu().numpy()
+                           if self.cache_targets else None)
             for j, i in enumerate(idx):
                 env, res = self.envs[i], results[j]
                 done = res.terminated or (res.truncated and not cfg.bootstrap_on_timeout)
@@ -195,7 +215,8 @@ class DQNTrainer:
                 if self.env_steps % cfg.target_sync == 0:
                     self.sync_target()
                     if next_values is not None and j + 1 < len(idx):  # the rest: new target
-                        next_values[j + 1:] = self.target_values(next_tiles[j + 1:], next_pos[j + 1:]).numpy()
+                        next_values[j + 1:] = self.target_values(
+                            next_tiles[j + 1:], next_pos[j + 1:]).cpu().numpy()
                 if res.terminated or res.truncated:
                     record = {"episode": running[i], "return": round(env.ep_return, 4),
                               "success": bool(res.terminated), "steps": env.steps,

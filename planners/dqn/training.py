@@ -73,13 +73,14 @@ def train_checkpoints(config: Config, inputs: Sequence[str], seeds: Sequence[int
                       out_dir: str | Path = DEFAULT_DIR, state_dir: str | Path = DEFAULT_STATE_DIR,
                       resume: bool = False, dtype: torch.dtype = torch.float16,
                       progress: bool = True, deadline: _dt.datetime | None = None,
-                      only: Sequence[tuple[str, int]] | None = None) -> list[Path]:
+                      only: Sequence[tuple[str, int]] | None = None,
+                      device: str = "auto") -> list[Path]:
     """Train (or resume) every (input, seed) checkpoint to the configured budget.
 
     With ``deadline`` (an aware datetime), or once a file ``STOP`` appears in
     ``state_dir``, no new round starts: every job then has the same number of
     episodes (a recorded partial budget) and ``--resume`` continues the run.
-    ``only`` restricts the jobs to these (input, seed) pairs (e.g. the missing ones).
+    ``device``: ``auto`` trains on the GPU when one is present.  ``only`` restricts the jobs to these (input, seed) pairs (e.g. the missing ones).
     """
     cfg = config.dqn
     trainers = []
@@ -88,7 +89,7 @@ def train_checkpoints(config: Config, inputs: Sequence[str], seeds: Sequence[int
             if only is not None and (input_kind, seed) not in set(only):
                 continue
             tr = DQNTrainer(cfg, input_kind, seed, base_seed=config.protocol.seed,
-                            world=config.world, sensors=config.sensors)
+                            world=config.world, sensors=config.sensors, device=device)
             sp = state_path(state_dir, input_kind, seed)
             if resume and sp.is_file():
                 tr.load_state_dict(load_training_state(sp))

@@ -30,13 +30,15 @@ GROUP = "train"
               help="torch CPU threads.")
 @click.option("--dtype", type=click.Choice(["float16", "float32"]), default="float16",
               show_default=True, help="Precision of the written checkpoint weights.")
+@click.option("--device", default="auto", show_default=True,
+              help="auto (the GPU when present), cpu, or cuda[:N].")
 @click.option("--progress/--no-progress", default=True, show_default=True)
 @click.option("--deadline", default=None, metavar="ISO-TIME",
               help="Start no new round of chunks after this time (e.g. 2026-12-12T10:30Z); "
                    "a STOP file in --state-dir does the same.  Resume later with --resume.")
 @user_errors
 def command(inputs, seeds, profile, config_path, out_dir, state_dir, resume, threads, dtype,
-            progress, deadline):
+            progress, deadline, device):
     """Train DQN checkpoints (paper: 2,000 episodes each, five seeds per input)."""
     import datetime as dt
 
@@ -57,6 +59,6 @@ def command(inputs, seeds, profile, config_path, out_dir, state_dir, resume, thr
     paths = train_checkpoints(config, list(dict.fromkeys(inputs)), seed_list,
                               out_dir=out_dir or DEFAULT_DIR, state_dir=state_dir, resume=resume,
                               dtype=getattr(torch, dtype), progress=progress,
-                              deadline=stop_at)
+                              deadline=stop_at, device=device)
     for p in paths:
         click.echo(str(p))
