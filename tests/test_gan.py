@@ -17,8 +17,13 @@ from worldmodels.gan.checkpoints import CheckpointError, _atomic, generator_path
 from worldmodels.gan.config import GANConfig
 from worldmodels.gan.losses import discriminator_loss, generator_loss, goal_terms
 from worldmodels.gan.model import GANWorldModel, NoMemoryGANWorldModel, clamp_goal
-from worldmodels.gan.networks import (Discriminator, Generator, count_parameters, discriminator_shapes,
-                                      generator_shapes)
+from worldmodels.gan.networks import (
+    Discriminator,
+    Generator,
+    count_parameters,
+    discriminator_shapes,
+    generator_shapes,
+)
 from worldmodels.gan.run_state import save_state
 from worldmodels.gan.training import EnsembleTrainer
 
@@ -95,7 +100,7 @@ def test_reconstruction_terms_separate_known_and_unknown_cells():
 def test_total_is_the_weighted_sum_of_the_four_terms():
     cfg = GANConfig()
     logits = torch.randn(2, 3, 5, 100)
-    target, known, gk, d_logit = _loss_inputs(logits)
+    target, known, gk, _ = _loss_inputs(logits)
     t = generator_loss(cfg, logits, target, known, gk, torch.randn(2, 3, 1))
     expected = 0.25 * t["adv"] + 1.0 * t["recon_unknown"] + 2.0 * t["recon_known"] + 0.005 * t["goal"]
     assert torch.allclose(t["total"], expected)

@@ -6,8 +6,14 @@ import numpy as np
 import pytest
 
 from prism_plan.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
-from worldmodels.gan.evaluation import (Snapshots, baselines, goal_metrics, make_snapshots, map_metrics,
-                                        probability_metrics)
+from worldmodels.gan.evaluation import (
+    Snapshots,
+    baselines,
+    goal_metrics,
+    make_snapshots,
+    map_metrics,
+    probability_metrics,
+)
 
 
 def _snaps(memory, truth) -> Snapshots:

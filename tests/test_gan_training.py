@@ -15,7 +15,12 @@ from prism_plan.tiles import GOAL, UNKNOWN
 from worldmodels.gan.config import GANConfig
 from worldmodels.gan.data import make_samples
 from worldmodels.gan.run_state import load_state, save_state
-from worldmodels.gan.training import EnsembleTrainer, PlainTrainer, batches_per_epoch, instance_noise_sd
+from worldmodels.gan.training import (
+    EnsembleTrainer,
+    PlainTrainer,
+    batches_per_epoch,
+    instance_noise_sd,
+)
 
 TINY = GANConfig(epochs=3, batch_size=32, initial_samples=64, refresh_samples=32, refresh_every=2,
                  checkpoint_every=1)

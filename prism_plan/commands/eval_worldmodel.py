@@ -3,19 +3,20 @@
 from __future__ import annotations
 
 import json
+import math
 import time
 from pathlib import Path
 
 import click
 
-from prism_plan.errors import UserError, user_errors
 from prism_plan.commands.train_gan import parse_seeds
+from prism_plan.errors import UserError, user_errors
 
 
 def _row(name: str, m: dict, sd: dict | None = None) -> str:
     def f(key: str, fmt: str) -> str:
         v = m.get(key)
-        if v is None or v != v:
+        if v is None or math.isnan(v):
             return "-"
         s = format(v, fmt)
         return f"{s}±{format(sd[key], fmt)}" if sd and key in sd else s
@@ -43,7 +44,13 @@ def command(out: str, checkpoint_dir: str | None, seeds: str, worlds: int, sampl
 
     from prism_plan.config import load_config, to_dict
     from worldmodels.gan.checkpoints import SHIPPED_DIR, generator_path
-    from worldmodels.gan.evaluation import PAPER, baselines, evaluate_model, make_snapshots, summarise
+    from worldmodels.gan.evaluation import (
+        PAPER,
+        baselines,
+        evaluate_model,
+        make_snapshots,
+        summarise,
+    )
     from worldmodels.gan.model import GANWorldModel
 
     torch.set_num_threads(threads)
@@ -62,7 +69,7 @@ def command(out: str, checkpoint_dir: str | None, seeds: str, worlds: int, sampl
     mean, sd = summarise({k: {m: v for m, v in d.items() if m != "by_budget"} for k, d in per.items()})
     result = {"checkpoints": per, "mean": mean, "sd": sd, "baselines": baselines(snaps), "paper": PAPER,
               "config": {"worlds": worlds, "samples": samples, "budgets": sorted(set(snaps.budget.tolist())),
-                         "snapshots": int(len(snaps.memory)), "checkpoint_dir": str(directory),
+                         "snapshots": len(snaps.memory), "checkpoint_dir": str(directory),
                          "profile": profile, "resolved": to_dict(cfg)}}
     out_dir = Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -62,7 +62,7 @@ def command(seeds: str, profile: str, config_path: str | None, out: str, resume:
     out_dir = Path(out)
     if not resume and (out_dir / "state.json").exists():
         raise UserError(f"{out} already holds a training run; pass --resume to continue it or choose another --out")
-    kw = dict(levels=cfg.protocol.randomness_levels, world=cfg.world, sensors=cfg.sensors)
+    kw = {"levels": cfg.protocol.randomness_levels, "world": cfg.world, "sensors": cfg.sensors}
     trainer = EnsembleTrainer(cfg.gan, seed_list, cfg.protocol.seed, **kw)
     if resume:
         if not (out_dir / "state.json").exists():

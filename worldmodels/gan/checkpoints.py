@@ -39,7 +39,7 @@ def package_version() -> str:
     try:
         from importlib.metadata import version
         return version("prism-plan")
-    except Exception:  # not installed: still write a sidecar
+    except (ImportError, ValueError):  # not installed (PackageNotFoundError): still write a sidecar
         return "unknown"
 
 

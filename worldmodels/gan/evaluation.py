@@ -104,14 +104,14 @@ def map_metrics(pred: np.ndarray, snaps: Snapshots) -> dict[str, float]:
             "macro_iou": float(np.mean(ious)) if ious else float("nan"),
             "wall_precision": 100.0 * float(np.sum(pw & tw) / max(np.sum(pw), 1)),
             "wall_recall": 100.0 * float(np.sum(pw & tw) / max(np.sum(tw), 1)),
-            "unknown_cells": int(len(t))}
+            "unknown_cells": len(t)}
 
 
 def goal_metrics(goal_prob: np.ndarray, snaps: Snapshots) -> dict[str, float]:
     """Top-1 and Manhattan error of the highest-goal-probability unknown cell, goal still unseen."""
     unseen = ~(snaps.memory == GOAL).reshape(len(snaps.memory), -1).any(1)
     hits, errors = [], []
-    h, w = snaps.truth.shape[1:]
+    w = snaps.truth.shape[2]
     for i in np.nonzero(unseen)[0]:
         score = np.where(snaps.memory[i] == UNKNOWN, goal_prob[i], -np.inf)
         r, c = divmod(int(np.argmax(score)), w)

@@ -15,6 +15,7 @@ weights and biases, drawn from an explicit ``torch.Generator``.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import torch
@@ -38,7 +39,7 @@ def generator_shapes(cfg: GANConfig, in_channels: int, size: int) -> dict[str, t
 def discriminator_shapes(cfg: GANConfig, size: int) -> dict[str, tuple[int, int]]:
     dims = (NUM_CHANNELS * size * size, *cfg.disc_hidden, 1)
     shapes = {}
-    for i, (a, b) in enumerate(zip(dims[:-1], dims[1:]), start=1):
+    for i, (a, b) in enumerate(itertools.pairwise(dims), start=1):
         shapes[f"w{i}"], shapes[f"b{i}"] = (a, b), (1, b)
     return shapes
 

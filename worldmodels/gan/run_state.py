@@ -17,8 +17,17 @@ from typing import Any
 import torch
 
 from prism_plan.seeds import GAN_TRAIN
-from worldmodels.gan.checkpoints import (STATE_FORMAT, CheckpointError, generator_path, package_version,
-                                         read_json, read_tensors, save_generator, write_json, write_tensors)
+from worldmodels.gan.checkpoints import (
+    STATE_FORMAT,
+    CheckpointError,
+    generator_path,
+    package_version,
+    read_json,
+    read_tensors,
+    save_generator,
+    write_json,
+    write_tensors,
+)
 from worldmodels.gan.training import EnsembleTrainer
 
 STATE = "state"

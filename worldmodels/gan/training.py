@@ -33,9 +33,17 @@ from prism_plan.worlds import WorldConfig
 from worldmodels.gan.config import GANConfig
 from worldmodels.gan.data import Samples, dataset_for_epoch
 from worldmodels.gan.losses import TERMS, discriminator_loss, generator_loss
-from worldmodels.gan.networks import (Discriminator, Generator, discriminator_forward,
-                                      discriminator_shapes, generator_forward, generator_head,
-                                      generator_shapes, init_params, sparse_first_layer)
+from worldmodels.gan.networks import (
+    Discriminator,
+    Generator,
+    discriminator_forward,
+    discriminator_shapes,
+    generator_forward,
+    generator_head,
+    generator_shapes,
+    init_params,
+    sparse_first_layer,
+)
 
 
 class NonFiniteLoss(RuntimeError):
