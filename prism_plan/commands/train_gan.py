@@ -41,8 +41,11 @@ def parse_seeds(text: str) -> list[int]:
               help="Run folder: training state and seed-<k> generator checkpoints.")
 @click.option("--resume", is_flag=True, help="Continue from the run folder's last saved epoch.")
 @click.option("--threads", default=1, show_default=True, type=click.IntRange(1, 64), help="Torch CPU threads.")
+@click.option("--device", default="cpu", show_default=True, type=click.Choice(["auto", "cpu", "cuda"]),
+              help="Where the ensemble trains (auto: the GPU when present). Data and noise are drawn on the CPU.")
 @user_errors
-def command(seeds: str, profile: str, config_path: str | None, out: str, resume: bool, threads: int) -> None:
+def command(seeds: str, profile: str, config_path: str | None, out: str, resume: bool, threads: int,
+            device: str) -> None:
     """Train GAN generator checkpoints with the paper's procedure (Supplemental Materials).
 
     All seeds train together as one batched ensemble; each seed's math is independent.
@@ -63,7 +66,11 @@ def command(seeds: str, profile: str, config_path: str | None, out: str, resume:
     if not resume and (out_dir / "state.json").exists():
         raise UserError(f"{out} already holds a training run; pass --resume to continue it or choose another --out")
     kw = {"levels": cfg.protocol.randomness_levels, "world": cfg.world, "sensors": cfg.sensors}
-    trainer = EnsembleTrainer(cfg.gan, seed_list, cfg.protocol.seed, **kw)
+    if device == "auto":
+        device = "cuda" if torch.cuda.is_available() else "cpu"
+    elif device == "cuda" and not torch.cuda.is_available():
+        raise UserError("--device cuda: no CUDA GPU is available here; use --device cpu or auto")
+    trainer = EnsembleTrainer(cfg.gan, seed_list, cfg.protocol.seed, device=device, **kw)
     if resume:
         if not (out_dir / "state.json").exists():
             raise UserError(f"--resume: {out} holds no training state (state.json)")
@@ -71,7 +78,7 @@ def command(seeds: str, profile: str, config_path: str | None, out: str, resume:
     total = sum(batches_per_epoch(cfg.gan, e) for e in range(cfg.gan.epochs))
     done = sum(batches_per_epoch(cfg.gan, e) for e in range(trainer.epochs_done))
     click.echo(f"training GAN seeds {seed_list} ({profile}), epochs {trainer.epochs_done}/{cfg.gan.epochs}, "
-               f"{total} batches per seed, {threads} thread(s) -> {out}", err=True)
+               f"{total} batches per seed, {threads} thread(s), {device} -> {out}", err=True)
     bar = tqdm(total=total, initial=done, unit="batch", mininterval=5.0, dynamic_ncols=True)
     t0 = time.perf_counter()
 

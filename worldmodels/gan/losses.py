@@ -33,7 +33,7 @@ TERMS = ("total", "adv", "recon_unknown", "recon_known", "goal", "goal_bce", "go
 def _masked_mean(values: Tensor, mask: Tensor) -> Tensor:
     """Mean of ``values`` over ``mask`` per seed: (K, B, N) -> (K,)."""
     # where, not multiply: a non-finite value outside the mask must not turn the mean into NaN.
-    total = torch.where(mask, values, torch.zeros((), dtype=values.dtype)).sum((1, 2))
+    total = torch.where(mask, values, values.new_zeros(())).sum((1, 2))
     return total / mask.sum((1, 2)).clamp(min=1).to(values.dtype)
 
 

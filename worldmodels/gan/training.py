@@ -178,19 +178,22 @@ class EnsembleTrainer(_TrainerBase):
     """K seeds trained as one batched ensemble (stacked weights, baddbmm, one fused Adam step)."""
 
     def __init__(self, cfg: GANConfig, seeds: list[int], base_seed: int = 0, *,
-                 fused: bool = True, sparse: bool = True, **kw) -> None:
+                 fused: bool = True, sparse: bool = True, device: str | torch.device = "cpu", **kw) -> None:
         super().__init__(cfg, seeds, base_seed, **kw)
         self.sparse = sparse
+        # Data and random draws are made on the CPU (the same streams on any device); the
+        # stacked weights, optimiser and all batch arithmetic live on ``device``.
+        self.device = dev = torch.device(device)
         inits = [self._init_params(s) for s in self.seeds]
-        self.g = {n: torch.stack([gi[n] for gi, _ in inits]).requires_grad_(True) for n in inits[0][0]}
-        self.d = {n: torch.stack([di[n] for _, di in inits]).requires_grad_(True) for n in inits[0][1]}
+        self.g = {n: torch.stack([gi[n] for gi, _ in inits]).to(dev).requires_grad_(True) for n in inits[0][0]}
+        self.d = {n: torch.stack([di[n] for _, di in inits]).to(dev).requires_grad_(True) for n in inits[0][1]}
         betas = (cfg.beta1, cfg.beta2)
         self.opt_g = torch.optim.Adam(list(self.g.values()), lr=cfg.lr_generator, betas=betas, fused=fused)
         self.opt_d = torch.optim.Adam(list(self.d.values()), lr=cfg.lr_discriminator, betas=betas, fused=fused)
 
     def generator_params(self, index: int) -> dict[str, Tensor]:
         """Seed ``self.seeds[index]``'s generator, detached copies."""
-        return {n: p[index].detach().clone() for n, p in self.g.items()}
+        return {n: p[index].detach().cpu().clone() for n, p in self.g.items()}
 
     def train_epoch(self, epoch: int) -> list[dict[str, float]]:
         cfg, k_n = self.cfg, len(self.seeds)
@@ -205,6 +208,7 @@ class EnsembleTrainer(_TrainerBase):
                              torch.stack([d.goal_known for d in data]), torch.stack([d.real for d in data]),
                              torch.stack([d.stacked_active(i, d_in, length, pad) for i, d in enumerate(data)])
                              if self.sparse else None)
+            self._stacked = tuple(None if s is None else s.to(self.device) for s in self._stacked)
             self._stacked_for = data
         X, T, KN, GK, R, A = self._stacked
 
@@ -213,11 +217,12 @@ class EnsembleTrainer(_TrainerBase):
                 return generator_forward(self.g, x, z)
             return generator_head(self.g, sparse_first_layer(self.g, a, pad), z)
         perms, gens = self._epoch_streams(epoch, n)
-        perms_t = torch.from_numpy(perms)
-        rows = torch.arange(k_n).unsqueeze(1)
+        dev = self.device
+        perms_t = torch.from_numpy(perms).to(dev)
+        rows = torch.arange(k_n, device=dev).unsqueeze(1)
         sd = instance_noise_sd(cfg, epoch)
-        acc_g = torch.zeros(len(TERMS), k_n)
-        acc_d = torch.zeros(k_n)
+        acc_g = torch.zeros(len(TERMS), k_n, device=dev)
+        acc_d = torch.zeros(k_n, device=dev)
         n_g = n_d = 0
         d_frozen = None
         for start in range(0, n, bsz):
@@ -228,7 +233,7 @@ class EnsembleTrainer(_TrainerBase):
             a = A[rows, idx] if self.sparse else None
             d_step = self.batch_counter % cfg.discriminator_every == 0
             draws = [draw_batch(g, cfg, b, d_step, self.map_dim) for g in gens]
-            dr = {key: torch.stack([d[key] for d in draws]) for key in draws[0]}
+            dr = {key: torch.stack([d[key] for d in draws]).to(dev) for key in draws[0]}
             if d_step:
                 with torch.no_grad():
                     fake = torch.softmax(forward(x, a, dr["z_d"]).view(k_n, b, NUM_CHANNELS, -1),
