@@ -138,7 +138,9 @@ def run_episode(
         evidence = obs.tiles if overlay_observation_only else memory.tiles
         hypothesis: MapHypothesis = world_model.predict(view, model_rng)
         combined = overlay(hypothesis.tiles, evidence)
-        if stochastic and nav.backtrack_resamples and pos in visits[:-1]:
+        # Backtrack resampling serves planning ("adopted for that time step's
+        # planning"): a learned policy acts on the first draw.
+        if stochastic and not is_policy and nav.backtrack_resamples and pos in visits[:-1]:
             goals = _goal_set(combined)
             for _ in range(nav.backtrack_resamples):
                 alternative = overlay(world_model.predict(view, model_rng).tiles, evidence)
