@@ -96,7 +96,10 @@ class Policy(Protocol):
     """A learned decision module that picks a move from a (completed) map.
 
     ``world_model`` names the world model whose overlaid hypothesis it acts on;
-    ``act`` returns an index into :data:`prism_plan.tiles.ACTIONS`.
+    ``act`` returns an index into :data:`prism_plan.tiles.ACTIONS`.  Optional:
+    ``world_model_estimate`` (a fixed world-model estimate) and a classmethod
+    ``prepare(config, estimates, echo)`` that ``compare`` calls first, e.g. to
+    train missing checkpoints.
     """
 
     world_model: str

@@ -50,6 +50,34 @@ class DQNPolicy:
         net, meta = load_checkpoint(checkpoint_path(directory, cls.checkpoint_input, ctx.estimate + 1))
         return cls(net, meta)
 
+    @classmethod
+    def prepare(cls, config, estimates: int, echo) -> None:
+        """Train this condition's missing checkpoints (``compare`` calls this before a run).
+
+        Says which are missing and how long training them takes here first.
+        """
+        from planners.dqn.training import estimate_training_seconds, missing_checkpoints, train_checkpoints
+
+        seeds = list(range(1, estimates + 1))
+        missing = missing_checkpoints(config, [cls.checkpoint_input], seeds)
+        if not missing:
+            return
+        directory = Path(config.dqn.checkpoint_dir) if config.dqn.checkpoint_dir else DEFAULT_DIR
+        seconds = estimate_training_seconds(config, len(missing), probe_s=1.0)
+        names = ", ".join(f"{i}-seed-{s}" for i, s in missing)
+        echo(f"{len(missing)} DQN checkpoint(s) missing in {directory} ({names}); training them here "
+             f"({config.dqn.episodes} episodes each) takes about {seconds / 60:.0f} min; "
+             "use --no-dqn to skip the DQN baselines")
+        # Resumable, in a state folder of its own per training configuration.
+        import hashlib
+        import json
+        from dataclasses import asdict
+
+        key = hashlib.sha256(json.dumps([asdict(config.dqn), asdict(config.world), asdict(config.sensors),
+                                         config.protocol.seed], sort_keys=True).encode()).hexdigest()[:12]
+        train_checkpoints(config, [cls.checkpoint_input], seeds, only=missing, resume=True,
+                          out_dir=directory, state_dir=Path("runs") / "dqn-states" / key)
+
     def state_tiles(self, hypothesis: np.ndarray, view: View) -> np.ndarray:
         return view.observation if self.uses_observation else hypothesis
 

@@ -62,6 +62,13 @@ def command(world_models: str | None, planners: str | None, policies: str | None
     out = out or Path("runs") / profile
     workers = workers or os.cpu_count() or 1
 
+    # Policies may need training first (missing DQN checkpoints): they say how long it takes.
+    for condition in conditions:
+        if condition.kind == "policy":
+            prepare = getattr(registry.load("policy", condition.decision), "prepare", None)
+            if prepare is not None:
+                prepare(config, config.protocol.estimates, lambda msg: click.echo(msg, err=True))
+
     # Build every plug-in once here, so a missing checkpoint or broken plug-in
     # is reported before any work starts.
     for condition in conditions:
