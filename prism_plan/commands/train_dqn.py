@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import click
-import torch
 
 from prism_plan.config import PROFILES, load_config
 from prism_plan.errors import user_errors
@@ -53,6 +52,8 @@ def command(inputs, seeds, profile, config_path, out_dir, state_dir, resume, thr
             raise ValueError(f"--deadline must be an ISO time such as 2026-12-12T10:30Z, got {deadline!r}") from None
         if stop_at.tzinfo is None:
             stop_at = stop_at.replace(tzinfo=dt.UTC)
+    import torch  # imported here: `prism-plan --help` and other commands start without torch
+
     torch.set_num_threads(threads)
     config = load_config(profile, config_path)
     seed_list = parse_seeds(seeds)
