@@ -169,11 +169,10 @@ def execute(units: Sequence[WorkUnit], config: Config, workers: int,
         for unit in units:
             on_rows(unit, run_unit(unit, config))
         return
-    # Largest units first keeps the pool busy to the end.
-    ordered = list(units)
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
                              initializer=_worker_init) as pool:
-        queue: Iterator[WorkUnit] = iter(ordered)
+        # At most two units in flight per worker: rows reach the store as units finish.
+        queue: Iterator[WorkUnit] = iter(units)
         running = {}
         for unit in queue:
             running[pool.submit(run_unit, unit, config)] = unit
