@@ -384,3 +384,17 @@ def test_benchmark_report_of_a_paper_size_run(smoke_run, tmp_path):
     print(f"\nreport of 50,000 episodes: {report:.2f} s; read + summarise baseline {baseline:.2f} s; "
           f"ratio {report / baseline:.1f}")
     assert report / baseline < 15
+
+
+def test_line_plots_of_a_big_matrix_keep_the_astar_pairings_and_policies():
+    from types import SimpleNamespace
+
+    from prism_plan.reporting.figures import MAX_LINES, figure_ids
+
+    small = SimpleNamespace(ids=["memory+astar", "memory+ompl-prm", "dqn-memory"])
+    assert figure_ids(small) == small.ids
+    big_ids = [f"{w}+{p}" for w in ("gan", "memory", "no-memory") for p in ("astar", "ompl-a", "ompl-b", "ompl-c")]
+    big = SimpleNamespace(ids=big_ids + ["dqn-memory"])
+    kept = figure_ids(big)
+    assert len(big.ids) > MAX_LINES
+    assert kept == ["gan+astar", "memory+astar", "no-memory+astar", "dqn-memory"]

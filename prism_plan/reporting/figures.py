@@ -59,12 +59,26 @@ def _legend(ax: Any, with_paper: bool) -> None:
         ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
 
 
+#: More lines than this make a line plot unreadable; the full matrix is in the heat map.
+MAX_LINES = 10
+
+
+def figure_ids(run: RunData) -> list[str]:
+    """The conditions drawn in line plots: all of them, or for a big matrix the
+    reference-A* pairings, the paper's conditions and the policies."""
+    if len(run.ids) <= MAX_LINES:
+        return list(run.ids)
+    keep = [c for c in run.ids if c in paper.TABLE1 or c.endswith("+astar") or "+" not in c]
+    return keep or list(run.ids[:MAX_LINES])
+
+
 def level_plot(run: RunData, metric: str, ylabel: str, out_dir: Path, name: str) -> str:
     """A Table 1 metric against randomness: mean with SD error bars, the paper's beside it."""
     fig, ax = new_figure()
-    col = colours(run.ids)
+    ids = figure_ids(run)
+    col = colours(ids)
     with_paper = False
-    for cond in run.ids:
+    for cond in ids:
         xs, ys, es = [], [], []
         for level in run.levels:
             m = run.by_level(cond, level)
@@ -133,8 +147,9 @@ def difference_plot(run: RunData, out_dir: Path, name: str) -> dict[str, Any] | 
 def solve_curve_plot(run: RunData, out_dir: Path, name: str) -> str:
     """Figure 5: the cumulative solve rate, mean across estimates with an SD band."""
     fig, ax = new_figure()
-    col = colours(run.ids)
-    for cond in run.ids:
+    ids = figure_ids(run)
+    col = colours(ids)
+    for cond in ids:
         curve = run.summary.get(cond, {}).get("solve_curve")
         if not curve:
             continue

@@ -48,6 +48,9 @@ def reproduce_command(run: RunData) -> str:
 def _figures(run: RunData, out: Path) -> dict[str, Any]:
     cap = run.config.navigation.max_steps
     sd = "Error bars: sample SD across the estimate-level values"
+    if len(figures.figure_ids(run)) < len(run.ids):
+        sd += (". With this many conditions the line plots show the A* pairings and the learned "
+               "policies; every condition is in the tables and the heat map")
     return {
         "fig2": {"file": figures.level_plot(run, "steps_all", "all-episode steps", out, "fig2-steps.png"),
                  "title": "Figure 2. All-episode steps across goal-randomness levels",
