@@ -15,10 +15,9 @@ name the key and what is accepted.
 
 from __future__ import annotations
 
-import dataclasses
 import tomllib
 import typing
-from dataclasses import dataclass, field, fields, is_dataclass, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -231,24 +230,5 @@ def _toml_value(value: Any) -> str:
     raise TypeError(f"cannot write {value!r} as TOML")
 
 
-def field_docs(section_type: type) -> dict[str, str]:
-    """Attribute docstrings of a config dataclass (for --help and reports)."""
-    import ast
-    import inspect
-    import textwrap
-
-    try:
-        tree = ast.parse(textwrap.dedent(inspect.getsource(section_type)))
-    except (OSError, TypeError):
-        return {}
-    docs: dict[str, str] = {}
-    body = tree.body[0].body  # type: ignore[attr-defined]
-    for node, nxt in zip(body, body[1:]):
-        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name) \
-                and isinstance(nxt, ast.Expr) and isinstance(getattr(nxt, "value", None), ast.Constant):
-            docs[node.target.id] = str(nxt.value.value).strip()
-    return docs
-
-
 __all__ = ["Config", "ConfigError", "ProtocolConfig", "PROFILES", "load_config", "apply_overrides",
-           "to_dict", "from_dict", "to_toml", "field_docs", "is_dataclass", "dataclasses"]
+           "to_dict", "from_dict", "to_toml"]

@@ -73,19 +73,14 @@ def summarise(rows: Iterable[dict[str, Any]], cap: int) -> dict[str, Any]:
         estimates = sorted(by_estimate)
         overall = [estimate_metrics(by_estimate[e]) for e in estimates]
         levels = sorted({r["randomness"] for e in estimates for r in by_estimate[e]})
-        by_level = {}
-        for level in levels:
-            per = [estimate_metrics([r for r in by_estimate[e] if r["randomness"] == level])
-                   for e in estimates]
-            by_level[level_key(level)] = aggregate(per)
+        per_level = {level_key(level): [estimate_metrics([r for r in by_estimate[e] if r["randomness"] == level])
+                                        for e in estimates] for level in levels}
         curves = np.array([solve_curve(by_estimate[e], cap) for e in estimates])
         conditions[condition] = {
             "overall": aggregate(overall),
-            "by_randomness": by_level,
+            "by_randomness": {key: aggregate(per) for key, per in per_level.items()},
             "estimates": [dict(m, estimate=e) for e, m in zip(estimates, overall)],
-            "estimates_by_randomness": {
-                level_key(level): [estimate_metrics([r for r in by_estimate[e] if r["randomness"] == level])
-                                   for e in estimates] for level in levels},
+            "estimates_by_randomness": per_level,
             "solve_curve": {"mean": curves.mean(axis=0).tolist(),
                             "sd": (curves.std(axis=0, ddof=1) if len(estimates) > 1
                                    else np.zeros(cap + 1)).tolist()},

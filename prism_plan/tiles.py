@@ -19,7 +19,6 @@ GOAL = 3
 
 #: Known tile classes, in one-hot channel order.
 KNOWN_TILES = (EMPTY, WALL, SLIPPERY, GOAL)
-TILE_NAMES = {UNKNOWN: "unknown", EMPTY: "empty", WALL: "wall", SLIPPERY: "slippery", GOAL: "goal"}
 
 #: The paper encodes memory "into five channels ... with unknown cells
 #: represented as all-zero vectors".  Four known classes fill channels 0-3; the
@@ -65,9 +64,6 @@ class TraversalCosts:
         """Per-cell entry cost as a float array; walls are ``inf``."""
         table = np.array([self.unknown, self.empty, np.inf, self.slippery, self.goal])
         return table[np.asarray(tiles, dtype=np.int64) + 1]
-
-    def of(self, tile: int) -> float:
-        return float(self.grid(np.array([tile]))[0])
 
 
 DEFAULT_COSTS = TraversalCosts()

@@ -6,6 +6,18 @@ import pytest
 from prism_plan.worlds import generate_world
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _one_torch_thread():
+    """One torch thread for the whole suite: on two shared cores more threads
+    oversubscribe them (measured about 10x slower here), as in the harness's workers."""
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
 @pytest.fixture(scope="session")
 def worlds() -> list:
     """A fixed sample of generated 10x10 worlds across the five paper levels."""

@@ -15,16 +15,6 @@ from prism_plan.encoding import one_hot
 from prism_plan.tiles import ACTIONS, EAST, EMPTY, GOAL, NORTH, SOUTH, WALL, WEST
 from prism_plan.worlds import World
 
-
-@pytest.fixture(autouse=True)
-def _one_torch_thread():
-    # Several torch threads on two shared cores oversubscribe them (10x slower here).
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
-
-
 TINY = DQNConfig(episodes=4, max_steps=25, batch_size=8, learning_starts=16, train_freq=2,
                  target_sync=40, n_envs=2)
 

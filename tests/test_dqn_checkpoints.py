@@ -31,18 +31,9 @@ SMOKE = {"dqn": {"episodes": 4, "max_steps": 25, "learning_starts": 16, "batch_s
                  "checkpoint_every": 2, "target_sync": 40}}
 
 
-@pytest.fixture(autouse=True)
-def _one_torch_thread():
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
-
-
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
     """Tiny checkpoints memory-1, memory-2, no-memory-2, trained once for the module."""
-    torch.set_num_threads(1)
     root = tmp_path_factory.mktemp("dqn")
     config = load_config("smoke", overrides=SMOKE)
     for inputs, seeds in ((["memory"], [1, 2]), (["no-memory"], [2])):

@@ -30,15 +30,6 @@ from worldmodels.gan.training import EnsembleTrainer
 TINY = GANConfig(epochs=2, batch_size=32, initial_samples=48, refresh_samples=16, refresh_every=1)
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_thread():
-    """The machine is shared: torch's default thread pool oversubscribes it (and is slower here)."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
-
-
 @pytest.fixture(scope="module")
 def ckpt_dir(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("gan-ckpt")

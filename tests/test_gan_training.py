@@ -26,15 +26,6 @@ TINY = GANConfig(epochs=3, batch_size=32, initial_samples=64, refresh_samples=32
                  checkpoint_every=1)
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_thread():
-    """The machine is shared: torch's default thread pool oversubscribes it (and is slower here)."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
-
-
 @pytest.mark.parametrize("mode", ["random", "fallback"])
 def test_training_samples_follow_the_paper_procedure(mode):
     cfg = GANConfig(train_exploration=mode)
