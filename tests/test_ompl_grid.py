@@ -135,3 +135,19 @@ def test_segment_cost_is_the_l1_weighted_integral(seg) -> None:
     samples = np.array(cost).reshape(4, 4)[np.minimum(ys.astype(int), 3), np.minimum(xs.astype(int), 3)]
     expected = samples.mean() * (abs(x1 - x0) + abs(y1 - y0))
     assert segment_cost(g, *seg) == pytest.approx(expected, abs=2e-3)
+
+
+def test_the_fast_motion_check_agrees_with_the_traversal_it_specialises():
+    import random
+
+    from planners.ompl.grid import segment_free
+    from planners.ompl.space import motion_free
+
+    rnd = random.Random(7)
+    for _ in range(2000):
+        w = h = 10
+        free = bytearray(1 if rnd.random() > 0.35 else 0 for _ in range(w * h))
+        # Include exact corner crossings (integer points) as well as general segments.
+        pts = [rnd.choice([float(rnd.randint(0, 9)), rnd.uniform(0, 10)]) for _ in range(4)]
+        x0, y0, x1, y1 = (min(p, 9.999) for p in pts)
+        assert motion_free(free, w, h, x0, y0, x1, y1) == segment_free(x0, y0, x1, y1, free, w, h)
