@@ -8,6 +8,8 @@ processes otherwise, and the same seeds give the same rows either way.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -87,6 +89,67 @@ def condition_parts(condition: Condition, config: Config, estimate: int) -> tupl
     world_model = build("worldmodel", condition.world_model, config, wm_estimate)
     decision = build(condition.kind, condition.decision, config, estimate)
     return world_model, decision
+
+
+def provenance(condition: Condition, config: Config, estimate: int) -> dict[str, Any]:
+    """What one condition estimate is built from: each plug-in's ``provenance`` (e.g. checkpoint hashes).
+
+    Plug-ins without a ``provenance`` attribute contribute an empty dict: code
+    alone, which the run folder's configuration and package version pin down.
+    """
+    world_model, decision = condition_parts(condition, config, estimate)
+    return {"world_model": dict(getattr(world_model, "provenance", None) or {}),
+            "decision": dict(getattr(decision, "provenance", None) or {})}
+
+
+def fingerprint(detail: dict[str, Any]) -> str:
+    return hashlib.sha256(json.dumps(detail, sort_keys=True).encode()).hexdigest()
+
+
+@dataclass(frozen=True)
+class Stale:
+    """A condition estimate whose stored episodes came from other plug-in versions than now."""
+
+    condition: str
+    estimate: int
+    episodes: int
+    stored: dict[str, Any] | None   # None: stored before provenance was recorded
+    current: dict[str, Any]
+
+    def describe(self) -> str:
+        return f"{self.condition} estimate {self.estimate} ({self.episodes} episodes)"
+
+
+def check_provenance(store: ResultsStore, conditions: Sequence[Condition], config: Config) -> list[Stale]:
+    """Record provenance for new condition estimates; return those whose stored episodes are stale.
+
+    A condition estimate is stale when its episodes were made from other
+    checkpoints (a different fingerprint), or were stored without a record
+    while its plug-ins now declare one.
+    """
+    stale = []
+    for condition in conditions:
+        for estimate in range(config.protocol.estimates):
+            current = provenance(condition, config, estimate)
+            stored = store.provenance(condition.id, estimate)
+            count = store.count_estimate(condition.id, estimate)
+            declares = bool(current["world_model"] or current["decision"])
+            if stored is not None and stored[0] == fingerprint(current):
+                continue
+            if count and (stored is not None or declares):
+                stale.append(Stale(condition.id, estimate, count, None if stored is None else stored[1], current))
+            else:
+                store.set_provenance(condition.id, estimate, fingerprint(current), current)
+    return stale
+
+
+def discard_stale(store: ResultsStore, stale: Sequence[Stale]) -> int:
+    """Delete stale episodes so they rerun; the current provenance is recorded in their place."""
+    removed = 0
+    for item in stale:
+        removed += store.discard(item.condition, item.estimate)
+        store.set_provenance(item.condition, item.estimate, fingerprint(item.current), item.current)
+    return removed
 
 
 def run_unit(unit: WorkUnit, config: Config) -> list[dict[str, Any]]:

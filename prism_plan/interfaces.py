@@ -5,6 +5,10 @@ An entry point names a class or factory.  If the object has a classmethod
 ``from_context(context)`` the harness calls it with a :class:`PluginContext`
 (the resolved configuration and the estimate index, e.g. which checkpoint to
 load); otherwise it is called with no arguments.
+
+Any built plug-in may carry a ``provenance`` dict (e.g. a checkpoint's name and
+SHA-256): run folders record it per condition estimate, and ``compare`` refuses
+to mix episodes made from different provenance (``--rerun-stale`` reruns them).
 """
 
 from __future__ import annotations

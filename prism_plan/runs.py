@@ -80,6 +80,8 @@ def write_summary(store: ResultsStore, run_dir: Path, config: Config) -> dict[st
         "protocol": to_dict(config)["protocol"],
         "max_steps": config.navigation.max_steps,
         "condition_info": {c["condition"]: c for c in store.conditions()},
+        # condition -> estimate -> what its plug-ins were built from (checkpoint hashes, epochs)
+        "provenance": {c: {str(e): d for e, d in per.items()} for c, per in store.all_provenance().items()},
     }
     atomic_write_text(run_dir / SUMMARY_NAME, json.dumps(summary, indent=2, sort_keys=False))
     return summary

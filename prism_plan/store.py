@@ -53,6 +53,13 @@ CREATE TABLE IF NOT EXISTS episodes (
     path              TEXT    NOT NULL,     -- JSON [[row, col], ...] from start to the last cell
     PRIMARY KEY (condition, estimate, randomness, episode)
 );
+CREATE TABLE IF NOT EXISTS provenance (
+    condition   TEXT    NOT NULL,
+    estimate    INTEGER NOT NULL,
+    fingerprint TEXT    NOT NULL,       -- sha256 of detail: what the plug-ins were built from
+    detail      TEXT    NOT NULL,       -- JSON {"world_model": {...}, "decision": {...}}
+    PRIMARY KEY (condition, estimate)
+);
 """
 
 EPISODE_COLUMNS = (
@@ -115,6 +122,35 @@ class ResultsStore:
     def conditions(self) -> list[dict[str, Any]]:
         rows = self._db.execute("SELECT * FROM conditions ORDER BY rowid").fetchall()
         return [dict(r) | {"info": json.loads(r["info"])} for r in rows]
+
+    # -- provenance: which checkpoints (etc.) a condition's episodes came from ----------
+    def provenance(self, condition: str, estimate: int) -> tuple[str, dict[str, Any]] | None:
+        row = self._db.execute("SELECT fingerprint, detail FROM provenance WHERE condition = ? AND estimate = ?",
+                               (condition, estimate)).fetchone()
+        return None if row is None else (row["fingerprint"], json.loads(row["detail"]))
+
+    def all_provenance(self) -> dict[str, dict[int, dict[str, Any]]]:
+        out: dict[str, dict[int, dict[str, Any]]] = {}
+        for row in self._db.execute("SELECT * FROM provenance ORDER BY condition, estimate"):
+            out.setdefault(row["condition"], {})[row["estimate"]] = json.loads(row["detail"])
+        return out
+
+    def set_provenance(self, condition: str, estimate: int, fingerprint: str, detail: dict[str, Any]) -> None:
+        with self._db:
+            self._db.execute("INSERT OR REPLACE INTO provenance VALUES (?, ?, ?, ?)",
+                             (condition, estimate, fingerprint, json.dumps(detail, sort_keys=True)))
+
+    def discard(self, condition: str, estimate: int) -> int:
+        """Delete one condition estimate's episodes and provenance (one transaction); returns rows deleted."""
+        with self._db:
+            cur = self._db.execute("DELETE FROM episodes WHERE condition = ? AND estimate = ?",
+                                   (condition, estimate))
+            self._db.execute("DELETE FROM provenance WHERE condition = ? AND estimate = ?", (condition, estimate))
+        return cur.rowcount
+
+    def count_estimate(self, condition: str, estimate: int) -> int:
+        return self._db.execute("SELECT COUNT(*) FROM episodes WHERE condition = ? AND estimate = ?",
+                                (condition, estimate)).fetchone()[0]
 
     # -- episodes -----------------------------------------------------------
     def write_episodes(self, rows: Iterable[dict[str, Any]]) -> int:

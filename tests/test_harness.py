@@ -115,3 +115,55 @@ def test_resume_after_sigkill_equals_an_uninterrupted_run(tmp_path):
 def test_a_different_configuration_is_refused_in_the_same_folder(reference_run):
     res = compare(reference_run, *SMALL, "--seed", "7")
     assert res.returncode == 2 and "another configuration" in res.stderr and "protocol.seed" in res.stderr
+
+
+def test_episodes_from_other_checkpoints_are_refused_or_rerun(tmp_path):
+    """Swapping a checkpoint under a run folder never mixes old and new episodes silently."""
+    import shutil
+
+    from worldmodels.gan.checkpoints import SHIPPED_DIR
+
+    ckpts = tmp_path / "ckpts"
+    ckpts.mkdir()
+    for seed in (1, 2):
+        for ext in ("safetensors", "json"):
+            shutil.copy(SHIPPED_DIR / f"seed-{seed}.{ext}", ckpts / f"seed-{seed}.{ext}")
+    cfg = tmp_path / "gan.toml"
+    cfg.write_text(f'[gan]\ncheckpoint_dir = "{ckpts}"\n')
+    out = tmp_path / "run"
+    args = ["--world-models", "gan", "--planners", "astar", "--profile", "smoke", "--workers", "1",
+            "--config", str(cfg)]
+    assert compare(out, *args).returncode == 0
+    before = rows(out)
+    first = json.loads((out / "summary.json").read_text())["provenance"]["gan+astar"]
+    assert first["0"]["world_model"]["gan_checkpoint"] == "seed-1.safetensors"
+    assert first["0"]["world_model"]["sha256"] != first["1"]["world_model"]["sha256"]
+
+    # Retrain checkpoint 1 (here: replace it by checkpoint 2's weights).
+    for ext in ("safetensors", "json"):
+        shutil.copy(ckpts / f"seed-2.{ext}", ckpts / f"seed-1.{ext}")
+    res = compare(out, *args)
+    assert res.returncode == 2
+    assert "gan+astar estimate 0 (20 episodes)" in res.stderr and "--rerun-stale" in res.stderr
+    assert "estimate 1" not in res.stderr
+    assert "Traceback" not in res.stderr
+    assert rows(out) == before  # refused: nothing changed
+    rep = subprocess.run([sys.executable, "-m", "prism_plan", "report", str(out)], capture_output=True, text=True,
+                         timeout=240)
+    assert rep.returncode == 0, rep.stderr
+    page = (out / "index.html").read_text()
+    assert 'id="made-from"' in page and "no longer match" in page
+
+    res = compare(out, *args, "--rerun-stale")
+    assert res.returncode == 0, res.stderr
+    assert "discarded 20 episodes" in res.stderr
+    after = rows(out)
+    assert len(after) == len(before)
+    est = [dict(r)["estimate"] for r in before]
+    old0 = [r for r, e in zip(before, est) if e == 0]
+    new0 = [r for r in after if dict(r)["estimate"] == 0]
+    assert [r for r, e in zip(before, est) if e == 1] == [r for r in after if dict(r)["estimate"] == 1]
+    assert new0 != old0  # estimate 0 was rerun with the other weights
+    prov = json.loads((out / "summary.json").read_text())["provenance"]["gan+astar"]
+    assert prov["0"]["world_model"]["sha256"] == prov["1"]["world_model"]["sha256"]
+    assert compare(out, *args).returncode == 0  # consistent again: a plain rerun is accepted

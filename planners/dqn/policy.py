@@ -40,6 +40,10 @@ class DQNPolicy:
     def __init__(self, net: QNetwork, meta: dict | None = None, cache_size: int = 4096) -> None:
         self.net = net.eval()
         self.meta = meta or {}
+        #: What a run folder records for this policy's episodes (see harness.check_provenance).
+        self.provenance = {"dqn_checkpoint": f"{self.checkpoint_input}-seed-{self.meta['seed']}",
+                           "weights_sha256": self.meta.get("weights_sha256"),
+                           "episodes_done": self.meta.get("episodes_done")} if "seed" in self.meta else {}
         # A stuck greedy agent revisits identical states; their Q-values are cached (exact).
         self._cache: OrderedDict[bytes, int] = OrderedDict()
         self._cache_size = cache_size

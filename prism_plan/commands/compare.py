@@ -15,7 +15,8 @@ from tqdm import tqdm
 from prism_plan import registry
 from prism_plan.config import PROFILES, load_config
 from prism_plan.errors import UserError, user_errors
-from prism_plan.harness import build_conditions, condition_parts, execute, pending_units
+from prism_plan.harness import (build_conditions, check_provenance, condition_parts, discard_stale, execute,
+                                pending_units)
 from prism_plan.runs import RUN_INFO_NAME, atomic_write_text, environment_info, open_run, write_summary
 
 
@@ -42,11 +43,14 @@ def _names(option: str, value: str | None, kind: str) -> list[str]:
               help="paper = the paper's protocol; quick = minutes; smoke = seconds.")
 @click.option("--config", "config_file", type=click.Path(path_type=Path), default=None,
               help="TOML file overriding any configuration field.")
+@click.option("--rerun-stale", is_flag=True,
+              help="Discard and rerun stored episodes made from other checkpoints than the current ones "
+                   "(without it such a folder is refused).")
 @click.option("--report/--no-report", default=True, show_default=True, help="Write the HTML report at the end.")
 @user_errors
 def command(world_models: str | None, planners: str | None, policies: str | None, no_dqn: bool,
             out: Path | None, workers: int | None, seed: int | None, profile: str,
-            config_file: Path | None, report: bool) -> None:
+            config_file: Path | None, rerun_stale: bool, report: bool) -> None:
     """Run the comparison and store every episode in OUT/results.sqlite.
 
     Writes OUT/config.toml (resolved configuration), OUT/summary.json (mean and
@@ -80,6 +84,15 @@ def command(world_models: str | None, planners: str | None, policies: str | None
     try:
         for c in conditions:
             store.add_condition(c.id, c.world_model, c.decision, c.kind, c.world_model_estimate)
+        stale = check_provenance(store, conditions, config)
+        if stale and not rerun_stale:
+            names = ", ".join(s.describe() for s in stale[:4]) + (f" and {len(stale) - 4} more" if len(stale) > 4 else "")
+            raise UserError(f"{out} holds episodes made from other checkpoints than the current ones ({names}); "
+                            "pass --rerun-stale to discard and rerun them, or choose a new --out")
+        if stale:
+            removed = discard_stale(store, stale)
+            click.echo(f"--rerun-stale: discarded {removed} episodes of {len(stale)} condition estimate(s) "
+                       "made from other checkpoints; they run again now", err=True)
         units = pending_units(store, conditions, config)
         total = sum(len(u.episodes) for u in units)
         done_before = sum(store.count(c.id) for c in conditions)

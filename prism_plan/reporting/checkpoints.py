@@ -238,3 +238,40 @@ def curves(run: RunData, out_dir: Path) -> list[dict[str, Any]]:
             entry["file"] = save(fig, out_dir, f"training-{i + 1:02d}.png", tight=False)
         out.append(entry)
     return out
+
+
+def _on_disk(run: RunData, part: dict[str, Any]) -> str:
+    """Whether the checkpoint a stored provenance names still holds the same weights on disk."""
+    import hashlib
+
+    if "gan_checkpoint" in part and gan_dir(run) is not None:
+        path = gan_dir(run) / part["gan_checkpoint"]
+        if not path.is_file():
+            return "missing"
+        return "same" if hashlib.sha256(path.read_bytes()).hexdigest() == part.get("sha256") else "differs"
+    if "dqn_checkpoint" in part and dqn_dir(run) is not None:
+        path = dqn_dir(run) / f"{part['dqn_checkpoint']}.json"
+        try:
+            stored = json.loads(path.read_text(encoding="utf-8")).get("weights_sha256")
+        except (OSError, json.JSONDecodeError, AttributeError):
+            return "missing"
+        return "same" if stored == part.get("weights_sha256") else "differs"
+    return "unknown"
+
+
+def made_from(run: RunData) -> list[dict[str, Any]]:
+    """The checkpoints this run's episodes were made from (recorded at run time), one row per file version."""
+    groups: dict[tuple, dict[str, Any]] = {}
+    for condition, per in run.provenance.items():
+        for _estimate, detail in per.items():
+            for part in detail.values():
+                name = part.get("gan_checkpoint") or part.get("dqn_checkpoint")
+                if not name:
+                    continue
+                sha = part.get("sha256") or part.get("weights_sha256") or ""
+                trained = (f"{part['epochs_done']} epochs" if part.get("epochs_done") is not None else
+                           f"{part['episodes_done']} episodes" if part.get("episodes_done") is not None else "–")
+                row = groups.setdefault((name, sha), {"checkpoint": name, "sha256": sha[:12], "trained": trained,
+                                                      "conditions": set(), "on_disk": _on_disk(run, part)})
+                row["conditions"].add(condition)
+    return [row | {"conditions": sorted(row["conditions"])} for _, row in sorted(groups.items())]

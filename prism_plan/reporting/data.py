@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import sqlite3
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +40,8 @@ class RunData:
     run_info: dict[str, Any] | None
     worldmodel_eval: dict[str, Any] | None
     config_text: str
+    #: ResultsStore.all_provenance(): condition -> estimate -> what its plug-ins were built from.
+    provenance: dict[str, dict[int, dict[str, Any]]] = field(default_factory=dict)
 
     @property
     def ids(self) -> list[str]:
@@ -115,6 +117,7 @@ def load_run(run_dir: Path) -> RunData:
     store, config = require_run(run_dir)
     try:
         table = store.conditions()
+        provenance = store.all_provenance()
     finally:
         store.close()
     rows = read_episodes(run_dir / DB_NAME)
@@ -137,4 +140,5 @@ def load_run(run_dir: Path) -> RunData:
         run_info=_read_json(run_dir / RUN_INFO_NAME),
         worldmodel_eval=_read_json(run_dir / WORLDMODEL_EVAL_NAME),
         config_text=config_path.read_text(encoding="utf-8") if config_path.is_file() else "",
+        provenance=provenance,
     )

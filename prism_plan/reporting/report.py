@@ -106,6 +106,7 @@ def context(run: RunData, out: Path) -> dict[str, Any]:
         "policies": [label(c["condition"]) for c in run.conditions if c["kind"] == "policy"],
         "episode_figs": ep_figs, "episodes_skipped": ep_skipped,
         "training": checkpoints.curves(run, out),
+        "made_from": checkpoints.made_from(run),
         "diagnostics": tables.diagnostics(run),
         "command": info.get("command"), "reproduce": reproduce_command(run),
         "run_info": info, "environment": info.get("environment") or {},

@@ -24,6 +24,7 @@ overlaid (the agent has no memory to overlay).
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 from typing import Any
 
@@ -64,6 +65,7 @@ class GANWorldModel:
         self.cfg = cfg or GANConfig()
         self.params = {k: v.detach().to(torch.float32) for k, v in params.items()}
         self.lidar, self.size, self.meta = lidar, size, meta or {}
+        self.provenance: dict[str, Any] = {}
 
     @classmethod
     def load(cls, path: str | Path, config: Any = None) -> GANWorldModel:
@@ -73,7 +75,12 @@ class GANWorldModel:
         lidar, size = config.sensors.lidar, config.world.size
         shapes = generator_shapes(config.gan, input_channels(lidar), size)
         params, meta = load_generator(path, shapes)
-        return cls(params, config.gan, lidar=lidar, size=size, meta=meta)
+        model = cls(params, config.gan, lidar=lidar, size=size, meta=meta)
+        # What a run folder records for the episodes this model makes (see harness.check_provenance).
+        model.provenance = {"gan_checkpoint": Path(path).name,
+                            "sha256": hashlib.sha256(Path(path).read_bytes()).hexdigest(),
+                            "epochs_done": meta.get("epochs_done")}
+        return model
 
     @classmethod
     def from_context(cls, ctx: PluginContext) -> GANWorldModel:
