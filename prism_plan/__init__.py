@@ -15,6 +15,16 @@ from prism_plan.worlds import World, generate_world
 __version__ = "0.1.0"
 
 __all__ = [
-    "World", "generate_world", "Path", "validate_path", "InvalidPathError",
-    "Planner", "WorldModel", "Policy", "View", "MapHypothesis", "PluginContext", "__version__",
+    "InvalidPathError",
+    "MapHypothesis",
+    "Path",
+    "Planner",
+    "PluginContext",
+    "Policy",
+    "View",
+    "World",
+    "WorldModel",
+    "__version__",
+    "generate_world",
+    "validate_path",
 ]

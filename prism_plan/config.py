@@ -230,5 +230,14 @@ def _toml_value(value: Any) -> str:
     raise TypeError(f"cannot write {value!r} as TOML")
 
 
-__all__ = ["Config", "ConfigError", "ProtocolConfig", "PROFILES", "load_config", "apply_overrides",
-           "to_dict", "from_dict", "to_toml"]
+__all__ = [
+    "PROFILES",
+    "Config",
+    "ConfigError",
+    "ProtocolConfig",
+    "apply_overrides",
+    "from_dict",
+    "load_config",
+    "to_dict",
+    "to_toml",
+]

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import platform
 import sys
 import tempfile
+from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -85,6 +87,31 @@ def write_summary(store: ResultsStore, run_dir: Path, config: Config) -> dict[st
     }
     atomic_write_text(run_dir / SUMMARY_NAME, json.dumps(summary, indent=2, sort_keys=False))
     return summary
+
+
+def covered_seconds(intervals: list[list[float]]) -> float:
+    """Length of the union of [start, end] intervals."""
+    total, end = 0.0, float("-inf")
+    for a, b in sorted(intervals):
+        if b <= end:
+            continue
+        total += b - max(a, end)
+        end = b
+    return total
+
+
+def update_run_info(run_dir: Path, update: Callable[[dict[str, Any]], dict[str, Any]]) -> dict[str, Any]:
+    """Read-modify-write run.json under a lock, so sessions finishing together lose nothing."""
+    path = run_dir / RUN_INFO_NAME
+    with open(run_dir / f".{RUN_INFO_NAME}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            previous = json.loads(path.read_text()) if path.is_file() else {}
+        except json.JSONDecodeError:
+            previous = {}
+        info = update(previous)
+        atomic_write_text(path, json.dumps(info, indent=2))
+    return info
 
 
 def environment_info() -> dict[str, Any]:

@@ -21,7 +21,7 @@ GAN_TRAIN = "gan-train"
 DQN_TRAIN = "dqn-train"
 
 
-def _key(part: str | int | float) -> int:
+def _key(part: str | float) -> int:
     if isinstance(part, str):
         return zlib.crc32(part.encode("utf-8"))
     if isinstance(part, float):
@@ -29,7 +29,7 @@ def _key(part: str | int | float) -> int:
     return int(part)
 
 
-def derive_seed(base: int, *parts: str | int | float) -> int:
+def derive_seed(base: int, *parts: str | float) -> int:
     """A 63-bit seed for ``parts`` (strings, ints, or floats such as a randomness level)."""
     seq = np.random.SeedSequence(entropy=int(base), spawn_key=tuple(_key(p) for p in parts))
     return int(seq.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))

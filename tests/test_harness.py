@@ -167,3 +167,25 @@ def test_episodes_from_other_checkpoints_are_refused_or_rerun(tmp_path):
     prov = json.loads((out / "summary.json").read_text())["provenance"]["gan+astar"]
     assert prov["0"]["world_model"]["sha256"] == prov["1"]["world_model"]["sha256"]
     assert compare(out, *args).returncode == 0  # consistent again: a plain rerun is accepted
+
+
+def test_wall_time_counts_overlapping_sessions_once(tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
+    from prism_plan.runs import covered_seconds, update_run_info
+
+    assert covered_seconds([[0, 10], [5, 15], [20, 25], [21, 22]]) == 20
+    assert covered_seconds([]) == 0
+
+    def add(previous):
+        return previous | {"sessions": previous.get("sessions", 0) + 1}
+
+    with ThreadPoolExecutor(8) as pool:  # sessions finishing together: none is lost
+        list(pool.map(lambda _: update_run_info(tmp_path, add), range(32)))
+    assert json.loads((tmp_path / "run.json").read_text())["sessions"] == 32
+
+
+def test_run_json_records_each_session(reference_run):
+    info = json.loads((reference_run / "run.json").read_text())
+    assert len(info["intervals"]) == info["sessions"] >= 1
+    assert info["wall_time_s"] <= info["finished"] - info["started"] + 1e-6

@@ -10,7 +10,6 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from plugin_dist import make_plugin_dist
 
 PLANNER_CODE = """

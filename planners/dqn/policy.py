@@ -60,7 +60,11 @@ class DQNPolicy:
 
         Says which are missing and how long training them takes here first.
         """
-        from planners.dqn.training import estimate_training_seconds, missing_checkpoints, train_checkpoints
+        from planners.dqn.training import (
+            estimate_training_seconds,
+            missing_checkpoints,
+            train_checkpoints,
+        )
 
         seeds = list(range(1, estimates + 1))
         missing = missing_checkpoints(config, [cls.checkpoint_input], seeds)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import shlex
 import sys
@@ -15,9 +14,21 @@ from tqdm import tqdm
 from prism_plan import registry
 from prism_plan.config import PROFILES, load_config
 from prism_plan.errors import UserError, user_errors
-from prism_plan.harness import (build_conditions, check_provenance, condition_parts, discard_stale, execute,
-                                pending_units)
-from prism_plan.runs import RUN_INFO_NAME, atomic_write_text, environment_info, open_run, write_summary
+from prism_plan.harness import (
+    build_conditions,
+    check_provenance,
+    condition_parts,
+    discard_stale,
+    execute,
+    pending_units,
+)
+from prism_plan.runs import (
+    covered_seconds,
+    environment_info,
+    open_run,
+    update_run_info,
+    write_summary,
+)
 
 
 def _names(option: str, value: str | None, kind: str) -> list[str]:
@@ -116,25 +127,35 @@ def command(world_models: str | None, planners: str | None, policies: str | None
                 raise click.ClickException(
                     f"interrupted; finished episodes are saved in {out}; rerun the same command to resume") from None
         summary = write_summary(store, out, config)
-        info_path = out / RUN_INFO_NAME
-        previous = json.loads(info_path.read_text()) if info_path.is_file() else {}
-        wall = time.time() - started
-        previous_cond = previous.get("condition_worker_seconds", {})
-        for k, v in per_condition.items():
-            previous_cond[k] = previous_cond.get(k, 0.0) + v
-        info = {
-            "command": _reproduce_command(world_models, planners, policies, no_dqn, out, seed, profile,
-                                          config_file),
-            "profile": profile,
-            "started": previous.get("started", started),
-            "finished": time.time(),
-            "wall_time_s": previous.get("wall_time_s", 0.0) + wall,
-            "sessions": previous.get("sessions", 0) + 1,
-            "workers": workers,
-            "condition_worker_seconds": previous_cond,
-            "environment": environment_info(),
-        }
-        atomic_write_text(info_path, json.dumps(info, indent=2))
+        finished = time.time()
+        command_line = _reproduce_command(world_models, planners, policies, no_dqn, out, seed, profile,
+                                          config_file)
+
+        def record(previous: dict) -> dict:
+            cond = previous.get("condition_worker_seconds", {})
+            for k, v in per_condition.items():
+                cond[k] = cond.get(k, 0.0) + v
+            intervals = previous.get("intervals")
+            if intervals is None and previous:  # a run.json from before intervals were kept
+                start = previous.get("started", started)
+                intervals = [[start, start + previous.get("wall_time_s", 0.0)]]
+            intervals = (intervals or []) + [[started, finished]]
+            return {
+                "command": command_line,
+                "profile": profile,
+                "started": min(previous.get("started", started), started),
+                "finished": max(previous.get("finished", finished), finished),
+                # Wall time during which at least one session ran: sessions run side by side
+                # (stages of one run in parallel) overlap and count once.
+                "wall_time_s": covered_seconds(intervals),
+                "intervals": intervals,
+                "sessions": previous.get("sessions", 0) + 1,
+                "workers": workers,
+                "condition_worker_seconds": cond,
+                "environment": environment_info(),
+            }
+
+        update_run_info(out, record)
     finally:
         store.close()
     _print_table(summary)

@@ -263,7 +263,7 @@ def made_from(run: RunData) -> list[dict[str, Any]]:
     """The checkpoints this run's episodes were made from (recorded at run time), one row per file version."""
     groups: dict[tuple, dict[str, Any]] = {}
     for condition, per in run.provenance.items():
-        for _estimate, detail in per.items():
+        for detail in per.values():
             for part in detail.values():
                 name = part.get("gan_checkpoint") or part.get("dqn_checkpoint")
                 if not name:
