@@ -398,3 +398,22 @@ def test_line_plots_of_a_big_matrix_keep_the_astar_pairings_and_policies():
     kept = figure_ids(big)
     assert len(big.ids) > MAX_LINES
     assert kept == ["gan+astar", "memory+astar", "no-memory+astar", "dqn-memory"]
+
+
+def test_gzip_log_replaces_the_plain_log_and_the_page_links_it(smoke_run, tmp_path):
+    import gzip
+    import shutil
+    import stat
+
+    run = tmp_path / smoke_run.name  # the log's experiment name is the folder's
+    shutil.copytree(smoke_run, run)
+    plain = (run / LOG_NAME).read_text()
+    result = CliRunner().invoke(main, ["report", "--gzip-log", str(run)])
+    assert result.exit_code == 0, result.output
+    assert not (run / LOG_NAME).exists()
+    assert gzip.decompress((run / f"{LOG_NAME}.gz").read_bytes()).decode() == plain
+    assert f'href="{LOG_NAME}.gz"' in (run / "index.html").read_text()
+    # Report files are readable like any file written with open() (not mkstemp's owner-only mode).
+    assert (run / "index.html").stat().st_mode & stat.S_IRGRP or os.umask(os.umask(0)) & 0o040
+    assert CliRunner().invoke(main, ["report", str(run)]).exit_code == 0
+    assert (run / LOG_NAME).is_file() and not (run / f"{LOG_NAME}.gz").exists()

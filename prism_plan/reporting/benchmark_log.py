@@ -14,13 +14,14 @@ join multi-word names; every run value is followed by "; "; a missing value is
 
 from __future__ import annotations
 
+import gzip
 import re
 import time
 from pathlib import Path
 from typing import Any
 
 from prism_plan.reporting.data import RunData
-from prism_plan.runs import atomic_write_text
+from prism_plan.runs import atomic_write_bytes, atomic_write_text
 
 LOG_NAME = "ompl-benchmark.log"
 
@@ -129,8 +130,19 @@ def render(run: RunData) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_benchmark_log(run: RunData, path: Path | None = None) -> Path:
-    """Write RUN_DIR/ompl-benchmark.log (or ``path``) and return its path."""
-    path = path or run.run_dir / LOG_NAME
-    atomic_write_text(path, render(run))
+def write_benchmark_log(run: RunData, path: Path | None = None, compress: bool = False) -> Path:
+    """Write RUN_DIR/ompl-benchmark.log (``.log.gz`` when ``compress``; or ``path``) and return its path.
+
+    Only the variant written is kept: a stale copy in the other form is removed.
+    """
+    if path is None:
+        path = run.run_dir / (LOG_NAME + ".gz" if compress else LOG_NAME)
+        other = run.run_dir / (LOG_NAME if compress else LOG_NAME + ".gz")
+        if other.is_file():
+            other.unlink()
+    text = render(run)
+    if compress:
+        atomic_write_bytes(path, gzip.compress(text.encode("utf-8"), compresslevel=9, mtime=0))
+    else:
+        atomic_write_text(path, text)
     return path

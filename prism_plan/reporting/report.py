@@ -122,8 +122,8 @@ def _utc(t: float | None) -> str | None:
     return None if t is None else time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime(t))
 
 
-def write_report(run_dir: Path) -> Path:
-    """Write RUN_DIR/index.html, RUN_DIR/figures/*.png and RUN_DIR/ompl-benchmark.log.
+def write_report(run_dir: Path, compress_log: bool = False) -> Path:
+    """Write RUN_DIR/index.html, RUN_DIR/figures/*.png and RUN_DIR/ompl-benchmark.log (.log.gz if compress_log).
 
     Raises RunFolderError (a ValueError) if RUN_DIR is not a run folder.
     """
@@ -135,7 +135,7 @@ def write_report(run_dir: Path) -> Path:
         for old in out.glob(pattern):
             old.unlink()
     ctx = context(run, out)
-    write_benchmark_log(run)
+    ctx["log_name"] = write_benchmark_log(run, compress=compress_log).name
     ctx["generation_s"] = f"{time.perf_counter() - t0:.1f}"
     html = _environment().get_template("report.html.j2").render(**ctx)
     path = run.run_dir / REPORT_NAME
