@@ -89,6 +89,11 @@ def test_resumed_run_equals_an_uninterrupted_one(tmp_path):
     for name in full.g:
         assert torch.equal(full.g[name], resumed.g[name])
     assert full.history == resumed.history
+    # the training time carries over the sessions (the sidecars report it)
+    assert resumed.train_time_s > part.train_time_s > 0
+    save_state(resumed, tmp_path)
+    meta = json.loads((tmp_path / "seed-2.json").read_text())
+    assert meta["train_time_s"] == resumed.train_time_s and meta["trained_with_seeds"] == [1, 2]
 
 
 def test_resume_refuses_a_different_configuration(tmp_path):

@@ -80,7 +80,8 @@ def save_state(tr: EnsembleTrainer, out: str | Path) -> None:
     write_tensors(out / f"{STATE}.safetensors", tensors)
     write_json(out / f"{STATE}.json", {"format": STATE_FORMAT, "package_version": package_version(),
                                        "epochs_done": tr.epochs_done, "batch_counter": tr.batch_counter,
-                                       "history": tr.history, **run_meta(tr)})
+                                       "train_time_s": tr.train_time_s, "history": tr.history,
+                                       **run_meta(tr)})
     for i, seed in enumerate(tr.seeds):
         export_generator(tr, i, generator_path(out, seed))
 
@@ -88,6 +89,8 @@ def save_state(tr: EnsembleTrainer, out: str | Path) -> None:
 def export_generator(tr: EnsembleTrainer, index: int, path: str | Path) -> None:
     seed = tr.seeds[index]
     meta = {"seed": seed, "epochs_done": tr.epochs_done,
+            # the whole ensemble's training wall time (all seeds trained together)
+            "train_time_s": tr.train_time_s, "trained_with_seeds": list(tr.seeds),
             "data_seed_stream": (f"derive_seed({tr.base}, {GAN_TRAIN!r}, {seed}, 'data', block) "
                                  "for block 0 (initial) and 1.. (refreshes)"),
             "history": tr.history[index], **run_meta(tr)}
@@ -124,3 +127,4 @@ def load_state(tr: EnsembleTrainer, out: str | Path) -> None:
     tr.epochs_done = int(meta["epochs_done"])
     tr.batch_counter = int(meta["batch_counter"])
     tr.history = [list(h) for h in meta["history"]]
+    tr.train_time_s = meta.get("train_time_s")  # absent in states written before it was recorded

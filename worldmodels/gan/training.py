@@ -18,6 +18,7 @@ weights as :class:`PlainTrainer` with seed k, up to float rounding.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 
 import numpy as np
@@ -129,6 +130,9 @@ class _TrainerBase:
         self.epochs_done = 0
         self.batch_counter = 0
         self.history: list[list[dict[str, float]]] = [[] for _ in self.seeds]
+        #: Wall seconds spent in training epochs, over every session of this run (None: unknown,
+        #: the run resumed from a state written before this was recorded).
+        self.train_time_s: float | None = 0.0
         self._blocks: list[list[Samples]] = [[] for _ in self.seeds]
         self._data: list[_Data] | None = None
         self._data_blocks = 0
@@ -160,7 +164,10 @@ class _TrainerBase:
         """Train until ``epochs`` (default cfg.epochs) are done; call back after each epoch."""
         target = self.cfg.epochs if epochs is None else epochs
         while self.epochs_done < target:
+            t0 = time.perf_counter()
             stats = self.train_epoch(self.epochs_done)
+            if self.train_time_s is not None:
+                self.train_time_s += time.perf_counter() - t0
             for i, st in enumerate(stats):
                 self.history[i].append(st)
             self.epochs_done += 1
