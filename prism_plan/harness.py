@@ -227,10 +227,22 @@ def _worker_init() -> None:
 
 def execute(units: Sequence[WorkUnit], config: Config, workers: int,
             on_rows: Callable[[WorkUnit, list[dict[str, Any]]], None]) -> None:
-    """Run units, in-process (workers == 1) or in a process pool; hand rows over as units finish."""
+    """Run units, in-process (workers == 1) or in a process pool; hand rows over as units finish.
+
+    Either way episodes run on one torch thread: the learned models are small, so
+    intra-op threads gain nothing, and on a busy machine they stalled a one-worker
+    run by up to 10x (measured with two other busy processes on 2 cores).
+    """
     if workers <= 1 or len(units) <= 1:
-        for unit in units:
-            on_rows(unit, run_unit(unit, config))
+        import torch
+
+        threads = torch.get_num_threads()
+        torch.set_num_threads(1)
+        try:
+            for unit in units:
+                on_rows(unit, run_unit(unit, config))
+        finally:
+            torch.set_num_threads(threads)
         return
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
                              initializer=_worker_init) as pool:
