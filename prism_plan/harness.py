@@ -113,7 +113,6 @@ class Stale:
     condition: str
     estimate: int
     episodes: int
-    stored: dict[str, Any] | None   # None: stored before provenance was recorded
     current: dict[str, Any]
 
     def describe(self) -> str:
@@ -137,7 +136,7 @@ def check_provenance(store: ResultsStore, conditions: Sequence[Condition], confi
             if stored is not None and stored[0] == fingerprint(current):
                 continue
             if count and (stored is not None or declares):
-                stale.append(Stale(condition.id, estimate, count, None if stored is None else stored[1], current))
+                stale.append(Stale(condition.id, estimate, count, current))
             else:
                 store.set_provenance(condition.id, estimate, fingerprint(current), current)
     return stale

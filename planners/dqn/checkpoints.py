@@ -13,7 +13,6 @@ from __future__ import annotations
 import hashlib
 import io
 import json
-import os
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +22,7 @@ from safetensors.torch import load as st_load
 from safetensors.torch import save as st_save
 
 from planners.dqn.network import INPUTS, QNetwork
+from prism_plan.runs import atomic_write_bytes
 
 FORMAT = "prism-plan-dqn-1"
 #: Where the shipped checkpoints live (inside the installed package).
@@ -43,16 +43,6 @@ def sidecar_path(path: str | Path) -> Path:
     return Path(path).with_suffix(".json")
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + f".{os.getpid()}.tmp")
-    with open(tmp, "wb") as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-
-
 def save_checkpoint(path: str | Path, net: QNetwork, meta: dict[str, Any],
                     dtype: torch.dtype = torch.float16) -> Path:
     """Write the weights (cast to ``dtype``) and the sidecar; returns the weights path."""
@@ -61,8 +51,8 @@ def save_checkpoint(path: str | Path, net: QNetwork, meta: dict[str, Any],
     blob = st_save(tensors, metadata={"format": FORMAT})
     meta = dict(meta, format=FORMAT, dtype=str(dtype).removeprefix("torch."),
                 size=net.size, weights_sha256=hashlib.sha256(blob).hexdigest())
-    _atomic_write(path, blob)
-    _atomic_write(sidecar_path(path), (json.dumps(meta, indent=1) + "\n").encode("utf-8"))
+    atomic_write_bytes(path, blob)
+    atomic_write_bytes(sidecar_path(path), (json.dumps(meta, indent=1) + "\n").encode("utf-8"))
     return path
 
 
@@ -112,7 +102,7 @@ def load_checkpoint(path: str | Path) -> tuple[QNetwork, dict[str, Any]]:
 def save_training_state(path: str | Path, state: dict[str, Any]) -> None:
     buf = io.BytesIO()
     torch.save(state, buf)
-    _atomic_write(Path(path), buf.getvalue())
+    atomic_write_bytes(Path(path), buf.getvalue())
 
 
 def load_training_state(path: str | Path) -> dict[str, Any]:

@@ -271,7 +271,8 @@ def made_from(run: RunData) -> list[dict[str, Any]]:
                 sha = part.get("sha256") or part.get("weights_sha256") or ""
                 trained = (f"{part['epochs_done']} epochs" if part.get("epochs_done") is not None else
                            f"{part['episodes_done']} episodes" if part.get("episodes_done") is not None else "–")
-                row = groups.setdefault((name, sha), {"checkpoint": name, "sha256": sha[:12], "trained": trained,
-                                                      "conditions": set(), "on_disk": _on_disk(run, part)})
-                row["conditions"].add(condition)
+                if (name, sha) not in groups:  # hash the file on disk once per checkpoint version
+                    groups[(name, sha)] = {"checkpoint": name, "sha256": sha[:12], "trained": trained,
+                                           "conditions": set(), "on_disk": _on_disk(run, part)}
+                groups[(name, sha)]["conditions"].add(condition)
     return [row | {"conditions": sorted(row["conditions"])} for _, row in sorted(groups.items())]
