@@ -77,32 +77,6 @@ def test_samples_follow_the_probabilities_and_keep_memory():
         assert (np.abs(freq - probs[code]) < 5 * se + 1e-3).all(), code
 
 
-@pytest.mark.parametrize("per_walk", [1, 3, 4])
-def test_snapshots_per_walk_share_a_world_and_grow_along_its_walk(per_walk):
-    cfg = dataclasses.replace(TINY, snapshots_per_walk=per_walk, explore_steps_max=12)
-    batch = make_batch(10, np.random.default_rng(3), cfg, LEVELS)
-    assert len(batch.inputs) == len(batch.truth) == len(batch.memory) == 10
-    groups = [range(i, min(i + per_walk, 10)) for i in range(0, 10, per_walk)]
-    for group in groups:
-        first, *rest = group
-        known = [batch.memory[i] != UNKNOWN for i in group]
-        for i, k in zip(group, known):
-            assert np.array_equal(batch.truth[i], batch.truth[first])  # one world per walk
-            assert np.array_equal(batch.memory[i][k], batch.truth[i][k])  # memory is of that world
-        for a, b in zip(known, known[1:]):
-            assert not (a & ~b).any()  # later snapshots (more moves) remember all of the earlier ones
-    if per_walk > 1:  # different walks: different worlds
-        assert not np.array_equal(batch.truth[groups[0][0]], batch.truth[groups[1][0]])
-        many = make_batch(40, np.random.default_rng(4), cfg, LEVELS)
-        counts = [{int((many.memory[i] != UNKNOWN).sum()) for i in range(g, g + per_walk)}
-                  for g in range(0, 40 - per_walk + 1, per_walk)]
-        assert sum(len(c) > 1 for c in counts) >= len(counts) // 2  # each snapshot has its own move count
-    start_only = make_batch(8, np.random.default_rng(3), dataclasses.replace(cfg, explore_steps_max=0), LEVELS)
-    for group in [range(i, min(i + per_walk, 8)) for i in range(0, 8, per_walk)]:
-        for i in group:  # no moves: every snapshot of a walk is the start view
-            assert np.array_equal(start_only.inputs[i], start_only.inputs[group[0]])
-
-
 def test_training_lowers_the_held_out_loss():
     held = make_batch(32, np.random.default_rng(99), TINY, LEVELS)
     tr = Trainer(TINY, 1, 0, LEVELS)

@@ -31,10 +31,6 @@ class UNetConfig:
     3 speeds up the goal head, whose signal is one term per world against ~75 tile terms)."""
     explore_steps_max: int = 20
     """Most exploration moves before a training snapshot (the number is uniform in 0..max)."""
-    snapshots_per_walk: int = 1
-    """Training snapshots taken from each generated world's walk, each at its own move count
-    (uniform in 0..explore_steps_max); more makes data cheaper per example, at the price of
-    correlated examples within a batch."""
     walk_weights: tuple[float, ...] = (1.0, 1.0, 1.0)
     """Relative shares of the three training walks: uniform random moves, the navigation fallback
     explorer, and goal-seeking moves toward a guessed goal (see :mod:`worldmodels.unet.data`)."""
@@ -47,7 +43,7 @@ class UNetConfig:
 
     RANGES: ClassVar[dict[str, tuple[float | None, float | None]]] = {
         "width": (1, 512), "depth": (0, 6), "steps": (1, None), "batch_size": (1, None),
-        "lr": (0.0, None), "lr_final_fraction": (0.0, 1.0), "goal_weight": (0.0, None), "explore_steps_max": (0, None), "snapshots_per_walk": (1, None),
+        "lr": (0.0, None), "lr_final_fraction": (0.0, 1.0), "goal_weight": (0.0, None), "explore_steps_max": (0, None),
         "walk_weights": (0.0, None), "samples": (0, None), "checkpoint_every": (1, None),
     }
     PROFILES: ClassVar[dict[str, dict[str, Any]]] = {

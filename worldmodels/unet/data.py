@@ -83,34 +83,24 @@ def _walk(tiles: np.ndarray, start: Cell, moves: int, kind: str, rng: np.random.
 
 def make_batch(n: int, rng: np.random.Generator, cfg: UNetConfig, levels: tuple[float, ...],
                world: WorldConfig | None = None, sensors: SensorConfig | None = None) -> Batch:
-    """``n`` fresh examples drawn with ``rng``, ``cfg.snapshots_per_walk`` from each world's walk."""
+    """``n`` fresh examples drawn with ``rng``."""
     world, sensors = world or WorldConfig(), sensors or SensorConfig()
     weights = np.asarray(cfg.walk_weights, dtype=float)
     weights = weights / weights.sum()
-    per_walk = max(1, int(cfg.snapshots_per_walk))
     inputs, truth, memories = [], [], []
-    while len(inputs) < n:
+    for _ in range(n):
         level = float(levels[int(rng.integers(len(levels)))])
         w = generate_world(world.size, level, rng, world)
         kind = WALKS[int(rng.choice(len(WALKS), p=weights))]
-        # each snapshot's move count is uniform in 0..max on its own; one walk serves them all
-        times = sorted(int(t) for t in rng.integers(cfg.explore_steps_max + 1, size=min(per_walk, n - len(inputs))))
+        moves = int(rng.integers(cfg.explore_steps_max + 1))
         memory = Memory(w.tiles.shape)
         obs = None
-        walk = _walk(w.tiles, w.start, times[-1], kind, rng, levels, world)
-        taken = 0
-        for moves, pos in enumerate(walk):
+        for pos in _walk(w.tiles, w.start, moves, kind, rng, levels, world):
             obs = sense(w.tiles, pos, sensors, rng)
             memory.update(obs)
-            while taken < len(times) and times[taken] == moves:
-                inputs.append(encode_input(memory.tiles, obs.tiles, obs.lidar))
-                truth.append(w.tiles)
-                memories.append(memory.tiles.copy())
-                taken += 1
-        for _ in range(taken, len(times)):  # the walk ended early: the last state serves the rest
-            inputs.append(encode_input(memory.tiles, obs.tiles, obs.lidar))
-            truth.append(w.tiles)
-            memories.append(memory.tiles.copy())
+        inputs.append(encode_input(memory.tiles, obs.tiles, obs.lidar))
+        truth.append(w.tiles)
+        memories.append(memory.tiles.copy())
     return Batch(np.stack(inputs).astype(np.float32), np.stack(truth), np.stack(memories))
 
 
