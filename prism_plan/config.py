@@ -34,7 +34,14 @@ from typing import Any
 from prism_plan import registry
 from prism_plan.errors import UserError
 from prism_plan.sensing import SensorConfig
-from prism_plan.settings import PAPER_LEVELS, HarnessConfig, NavigationConfig, ProtocolConfig
+from prism_plan.settings import (
+    AUTO_STEPS,
+    PAPER_LEVELS,
+    HarnessConfig,
+    NavigationConfig,
+    ProtocolConfig,
+    auto_step_cap,
+)
 from prism_plan.tiles import TraversalCosts
 from prism_plan.worlds import WorldConfig
 
@@ -161,7 +168,7 @@ _RANGES: dict[tuple[str, str], tuple[float | None, float | None]] = {
     ("world", "open_slippery_prob"): (0.0, 1.0),
     ("sensors", "radius"): (0.0, None),
     ("sensors", "noise_sd"): (0.0, None),
-    ("navigation", "max_steps"): (1, None),
+    ("navigation", "max_steps"): (0, None),  # 0: auto (H x W), resolved by load_config
     ("navigation", "history"): (0, None),
     ("navigation", "backtrack_resamples"): (0, None),
     ("navigation", "planner_time_limit_s"): (0.0, None),
@@ -260,7 +267,20 @@ def load_config(profile: str = "paper", path: str | Path | None = None,
         config = apply_overrides(config, data, str(path))
     if overrides:
         config = apply_overrides(config, overrides)
-    return config
+    return resolve_step_cap(config)
+
+
+def resolve_step_cap(config: Config) -> Config:
+    """``navigation.max_steps = 0`` (auto) replaced by the cap of ``world.size`` (H x W).
+
+    Done once, after every override, so that a run folder stores the number it ran
+    with: on 10x10 auto is the paper's 100 and the stored configuration is the paper's.
+    """
+    nav = config.navigation
+    if nav.max_steps != AUTO_STEPS:
+        return config
+    size = config.world.size
+    return config.with_section("navigation", replace(nav, max_steps=auto_step_cap(size, size)))
 
 
 def _plain(v: Any) -> Any:

@@ -143,6 +143,8 @@ HOOKS: dict[str, Any] = {
     "name": None,                 # a display name (default: the class name)
     "provenance": None,           # dict: what the built object was made from (checkpoints)
     "from_context": None,         # classmethod(ctx) -> plug-in
+    "supports_size": None,        # classmethod(config, height, width) -> bool, read on the entry-point
+                                  # class before it is built; False: refused on H x W grids (absent: any size)
     # world models
     "stochastic": False,          # redraw on a backtrack (the paper's resampling)
     "overlay_source": "memory",   # "observation": only the current view is evidence

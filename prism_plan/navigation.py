@@ -20,7 +20,7 @@ from __future__ import annotations
 import random
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -31,7 +31,7 @@ from prism_plan.interfaces import MapHypothesis, View, hook
 from prism_plan.memory import Memory, goal_cells, overlay, overlay_belief
 from prism_plan.paths import InvalidPathError, validate_path
 from prism_plan.sensing import SensorConfig, sense
-from prism_plan.settings import NavigationConfig
+from prism_plan.settings import NavigationConfig, resolve_max_steps
 from prism_plan.tiles import WALL, Cell, TraversalCosts
 from prism_plan.watchdog import TimeLimitExceeded, time_limit
 from prism_plan.worlds import World
@@ -133,6 +133,8 @@ class Episode:
     def __init__(self, world: World, world_model: Any, decision: Any, seed: int, *, kind: str,
                  navigation: NavigationConfig, sensors: SensorConfig, costs: TraversalCosts) -> None:
         self.world, self.kind = world, kind
+        if navigation.max_steps <= 0:  # auto: the size-scaled cap (load_config resolves it for runs)
+            navigation = replace(navigation, max_steps=resolve_max_steps(navigation.max_steps, *world.tiles.shape))
         self.nav, self.sensors, self.costs = navigation, sensors, costs
         self.world_model = _per_episode(world_model, seed)
         self.decision = _per_episode(decision, seed)

@@ -20,7 +20,8 @@ class NavigationConfig:
     """Episode parameters; defaults are the paper's."""
 
     max_steps: int = 100
-    """Step cap per episode (paper: 100); failures count this many steps."""
+    """Step cap per episode (paper: 100 on 10x10); failures count this many steps; 0 = auto, one step per cell
+    (H x W: 100 on 10x10, 1,024 on 32x32), see :func:`auto_step_cap`."""
     history: int = 20
     """Recent-position history of the exploration fallback (paper: 20)."""
     backtrack_resamples: int = 3
@@ -29,6 +30,26 @@ class NavigationConfig:
     """A planner call slower than this is recorded as a planner failure and the agent explores (not the paper's)."""
     record_maps: bool = False
     """Keep the last overlaid hypothesis in the episode record (for report pictures)."""
+
+
+#: ``navigation.max_steps`` value that asks for the size-scaled cap of :func:`auto_step_cap`.
+AUTO_STEPS = 0
+
+
+def auto_step_cap(height: int, width: int) -> int:
+    """The size-scaled step cap: one step per cell, ``height * width``.
+
+    It gives the paper's 100 on 10x10 and keeps the paper's ratio of cap to cells at
+    every size (a cap linear in the side, ``10 * size``, lets memory-only A* fail
+    10-25 % of 64x64 episodes only for want of steps: its fallback explores a
+    4,096-cell map by a walk).
+    """
+    return int(height) * int(width)
+
+
+def resolve_max_steps(max_steps: int, height: int, width: int) -> int:
+    """``max_steps`` itself, or :func:`auto_step_cap` when it is :data:`AUTO_STEPS`."""
+    return auto_step_cap(height, width) if max_steps == AUTO_STEPS else int(max_steps)
 
 
 @dataclass(frozen=True)

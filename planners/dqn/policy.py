@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from planners.dqn.checkpoints import DEFAULT_DIR, checkpoint_path, load_checkpoint
+from planners.dqn.checkpoints import DEFAULT_DIR, checkpoint_path, load_checkpoint, read_sidecar, sidecar_path
 from planners.dqn.network import QNetwork, encode_state, encode_states
 from prism_plan.files import checkpoint_provenance
 from prism_plan.interfaces import PluginContext, View
@@ -57,6 +57,15 @@ class DQNPolicy:
         path = checkpoint_path(directory, cls.checkpoint_input, ctx.estimate + 1)
         net, meta = load_checkpoint(path)
         return cls(net, meta, path=path)
+
+    @classmethod
+    def supports_size(cls, config, height: int, width: int) -> bool:
+        """Square grids of the size checkpoint 1 was trained on (its sidecar's ``size``; the shipped
+        ones: 10x10); a missing checkpoint is trained by ``prepare`` at ``world.size``."""
+        directory = Path(config.dqn.checkpoint_dir) if config.dqn.checkpoint_dir else DEFAULT_DIR
+        weights = checkpoint_path(directory, cls.checkpoint_input, 1)
+        size = read_sidecar(weights).get("size", 10) if sidecar_path(weights).is_file() else config.world.size
+        return height == width == size
 
     @classmethod
     def prepare(cls, config, estimates: int, echo) -> None:

@@ -15,6 +15,7 @@ from prism_plan import outcomes, registry
 from prism_plan.cliutil import profile_option
 from prism_plan.config import load_config
 from prism_plan.errors import Interrupted, UserError, user_errors
+from prism_plan.gridsize import keep_supported
 from prism_plan.harness import (
     build_conditions,
     check_provenance,
@@ -120,6 +121,10 @@ def command(world_models: str | None, planners: str | None, policies: str | None
                 click.echo(f"warning: skipping policy {name!r}: its world model {wm!r} fails to load", err=True)
                 pols.remove(name)
     conditions = build_conditions(wms, pls, pols)
+    # Plug-ins tied to another grid size: named ones are refused, default ones skipped (one line each).
+    named = {(kind, n) for kind, option, names in (("worldmodel", world_models, wms), ("planner", planners, pls),
+                                                   ("policy", policies, pols)) if option is not None for n in names}
+    conditions = keep_supported(conditions, config, named, lambda msg: click.echo(msg, err=True))
     out = out or Path("runs") / profile
     workers = workers or os.cpu_count() or 1
     executor = config.harness.executor

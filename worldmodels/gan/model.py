@@ -52,7 +52,7 @@ from prism_plan.encoding import encode_input, input_channels
 from prism_plan.files import checkpoint_provenance
 from prism_plan.interfaces import MapHypothesis, PluginContext, View
 from prism_plan.tiles import GOAL, NUM_CHANNELS, UNKNOWN, decode_classes
-from worldmodels.gan.checkpoints import SHIPPED_DIR, generator_path, load_generator
+from worldmodels.gan.checkpoints import SHIPPED_DIR, generator_path, load_generator, read_json
 from worldmodels.gan.config import GANConfig
 from worldmodels.gan.networks import generator_forward, generator_shapes
 
@@ -135,6 +135,14 @@ class GANWorldModel:
             # Episodes made with the earlier per-call torch.Generator stream are stale.
             noise_stream=NOISE_STREAM)
         return model
+
+    @classmethod
+    def supports_size(cls, config: Any, height: int, width: int) -> bool:
+        """Square grids of the size checkpoint 1 of gan.checkpoint_dir was trained on (its sidecar's
+        ``size``; the shipped ones: 10x10); without a checkpoint there, ``world.size``."""
+        sidecar = generator_path(config.gan.checkpoint_dir or SHIPPED_DIR, 1).with_suffix(".json")
+        size = read_json(sidecar).get("size", 10) if sidecar.is_file() else config.world.size
+        return height == width == size
 
     @classmethod
     def from_context(cls, ctx: PluginContext) -> GANWorldModel:
