@@ -18,10 +18,19 @@ from prism_plan.errors import user_errors
 def command(run_dir: Path, gzip_log: bool) -> None:
     """Write RUN_DIR/index.html (tables, figures, example episodes) and RUN_DIR/ompl-benchmark.log.
 
+    A folder of run folders (``prism-plan scaling``'s study folder) gets the scaling
+    page instead: RUN_DIR/index.html with every size's numbers side by side.
+
     Everything is computed from RUN_DIR's results database (plus worldmodel-eval.json
     and checkpoint sidecars when present); the page opens from disk in any browser.
     """
     from prism_plan.reporting import write_report
+    from prism_plan.store import DB_NAME
 
+    if run_dir.is_dir() and not (run_dir / DB_NAME).is_file() and any(run_dir.glob(f"*/{DB_NAME}")):
+        from prism_plan.reporting.scaling import write_scaling_report  # a study: one run folder per size
+
+        click.echo(str(write_scaling_report(run_dir)))
+        return
     path = write_report(run_dir, compress_log=gzip_log)
     click.echo(str(path))
