@@ -17,6 +17,7 @@ from typing import Any
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from matplotlib.ticker import FuncFormatter, LogLocator, NullLocator
 
 from prism_plan.reporting.figures import DPI, text
 from prism_plan.reporting.report import FIGURES_DIR, GENERATED_MARK, REPORT_NAME, _environment
@@ -55,7 +56,7 @@ def scaling_figure(data: dict[str, Any], path: Path) -> None:
     """Four panels against grid size: success, all-episode steps, world-model and planner ms per step."""
     styles = _styles(data)
     sizes = data["sizes"]
-    fig = Figure(figsize=(12.5, 8.4), dpi=DPI, layout="constrained")
+    fig = Figure(figsize=(12, 9.2), dpi=DPI, layout="constrained")
     axes = fig.subplots(2, 2).ravel()
     for ax, (key, ylabel, logy, err) in zip(axes, PANELS):
         for c in data["conditions"]:
@@ -72,9 +73,12 @@ def scaling_figure(data: dict[str, Any], path: Path) -> None:
                         linewidth=1.4, capsize=2, label=text(c))
         ax.set_xscale("log")
         ax.set_xticks(sizes, [f"{s}×{s}" for s in sizes])
-        ax.minorticks_off()
+        ax.xaxis.set_minor_locator(NullLocator())
         if logy:
             ax.set_yscale("log")
+            ax.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+            ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
+            ax.yaxis.set_minor_locator(NullLocator())
         else:
             ax.set_ylim(min(0.0, ax.get_ylim()[0]), 102)
         ax.set_xlabel("grid size (cells a side, log scale)")
@@ -85,7 +89,7 @@ def scaling_figure(data: dict[str, Any], path: Path) -> None:
     handles = [Line2D([], [], color=styles[c][0], linestyle=styles[c][1], marker=styles[c][2], label=text(c))
                for c in data["conditions"]]
     handles.append(Line2D([], [], color="#808087", linestyle=(0, (2, 2)), label="step cap"))
-    fig.legend(handles=handles, loc="outside right center", fontsize=9, frameon=False)
+    fig.legend(handles=handles, loc="outside lower center", ncols=min(len(handles), 5), fontsize=9, frameon=False)
     FigureCanvasAgg(fig).print_png(str(path))
 
 
