@@ -135,3 +135,37 @@ def collect(study: Path) -> dict[str, Any]:
 def metric(data: dict[str, Any], condition: str, key: str) -> list[tuple[int, float]]:
     """(size, value) pairs of one condition's metric, by size, where it has a value."""
     return [(r["size"], r[key]) for r in data["rows"] if r["condition"] == condition and r[key] is not None]
+
+
+def world_readings(config: Any) -> dict[str, Any]:
+    """What the generator makes at ``config.world.size``: the worlds a run of ``config`` plays.
+
+    Per randomness level: the goal square's half-width (``None``: anywhere), and over
+    the level's protocol worlds the share of passable cells, the share of them in the
+    start's 4-connected component, the BFS shortest start-goal path and the
+    start-goal Manhattan distance (means).
+    """
+    from scipy.ndimage import label
+
+    from prism_plan.navigation import bfs_distance
+    from prism_plan.tiles import WALL
+    from prism_plan.worlds import goal_offset, protocol_world
+
+    cfg, proto = config.world, config.protocol
+    levels = []
+    for level in proto.randomness_levels:
+        free, reach, shortest, manhattan = [], [], [], []
+        for episode in range(proto.episodes_per_level):
+            world = protocol_world(level, episode, proto.seed, cfg)
+            passable = world.tiles != WALL
+            free.append(float(passable.mean()))
+            labels, _count = label(passable)  # 4-connected components of the passable cells
+            reach.append(float((labels == labels[world.start]).sum() / passable.sum()))
+            shortest.append(bfs_distance(world.tiles, world.start, world.goal))
+            manhattan.append(abs(world.start[0] - world.goal[0]) + abs(world.start[1] - world.goal[1]))
+        levels.append({"randomness": level, "goal_half_width": goal_offset(cfg.size, level,
+                                                                           cfg.goal_anywhere_at_full_randomness),
+                       "free": _mean_se(free)[0], "start_component": _mean_se(reach)[0],
+                       "shortest": _mean_se([float(s) for s in shortest])[0],
+                       "manhattan": _mean_se([float(m) for m in manhattan])[0]})
+    return {"size": cfg.size, "worlds_per_level": proto.episodes_per_level, "levels": levels}

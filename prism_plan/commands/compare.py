@@ -125,6 +125,10 @@ def command(world_models: str | None, planners: str | None, policies: str | None
     named = {(kind, n) for kind, option, names in (("worldmodel", world_models, wms), ("planner", planners, pls),
                                                    ("policy", policies, pols)) if option is not None for n in names}
     conditions = keep_supported(conditions, config, named, lambda msg: click.echo(msg, err=True))
+    if config.world.size != 10 and config.navigation.max_steps == 100:
+        click.echo(f"note: navigation.max_steps = 100 is the paper's cap for 10x10; on {config.world.size}x"
+                   f"{config.world.size} worlds max_steps = 0 gives the size-scaled cap "
+                   f"({config.world.size ** 2}, one step per cell)", err=True)
     out = out or Path("runs") / profile
     workers = workers or os.cpu_count() or 1
     executor = config.harness.executor

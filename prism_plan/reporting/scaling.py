@@ -21,8 +21,8 @@ from matplotlib.ticker import FuncFormatter, LogLocator, NullLocator
 
 from prism_plan.reporting.figures import DPI, text
 from prism_plan.reporting.report import FIGURES_DIR, GENERATED_MARK, REPORT_NAME, _environment
-from prism_plan.runs import atomic_write_text
-from prism_plan.scaling import collect, metric
+from prism_plan.runs import atomic_write_text, require_run
+from prism_plan.scaling import collect, metric, world_readings
 
 SCALING_JSON = "scaling.json"
 SCALING_FIGURE = "scaling.png"
@@ -121,16 +121,35 @@ def table_rows(data: dict[str, Any]) -> list[dict[str, Any]]:
     return rows
 
 
+def world_rows(worlds: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The generator's readings table: one row per size and randomness level."""
+    rows = []
+    for w in worlds:
+        for i, lv in enumerate(w["levels"]):
+            half = lv["goal_half_width"]
+            rows.append({"size": w["size"], "first": i == 0, "worlds": w["worlds_per_level"],
+                         "randomness": f"{lv['randomness']:g}",
+                         "half": "anywhere" if half is None else f"{half} ({2 * half + 1}×{2 * half + 1})",
+                         "free": _fmt(100 * lv["free"], 1), "component": _fmt(100 * lv["start_component"], 1),
+                         "shortest": _fmt(lv["shortest"], 1), "manhattan": _fmt(lv["manhattan"], 1)})
+    return rows
+
+
 def write_scaling_report(study: Path) -> Path:
     """Write the study page, its data and (with two or more sizes) its figure; returns the page's path."""
     started = time.perf_counter()
     data = collect(study)
+    configs = {size: require_run(study / data["folders"][size]) for size in data["sizes"]}
+    for store, _config in configs.values():
+        store.close()
+    configs = {size: config for size, (_store, config) in configs.items()}
     several = len(data["sizes"]) >= 2
     figure = None
     if several:
         (study / FIGURES_DIR).mkdir(exist_ok=True)
         scaling_figure(data, study / FIGURES_DIR / SCALING_FIGURE)
         figure = f"{FIGURES_DIR}/{SCALING_FIGURE}"
+    data["worlds"] = [world_readings(configs[size]) for size in data["sizes"]]
     atomic_write_text(study / SCALING_JSON, json.dumps(data, indent=1, sort_keys=True))
     episodes = {p["episodes_per_level"] for p in data["protocol"].values()}
     estimates = {p["estimates"] for p in data["protocol"].values()}
@@ -139,7 +158,7 @@ def write_scaling_report(study: Path) -> Path:
         study_name=study.resolve().name, sizes=data["sizes"], several=several, figure=figure,
         folders=[{"size": s, "folder": data["folders"][s], "cap": data["caps"][s],
                   "report": (study / data["folders"][s] / REPORT_NAME).is_file()} for s in data["sizes"]],
-        rows=table_rows(data), n_conditions=len(data["conditions"]),
+        rows=table_rows(data), worlds=world_rows(data["worlds"]), n_conditions=len(data["conditions"]),
         episodes=", ".join(str(e) for e in sorted(episodes)), estimates=", ".join(str(e) for e in sorted(estimates)),
         levels="; ".join(", ".join(f"{x:g}" for x in lv) for lv in sorted(levels)),
         generated=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
