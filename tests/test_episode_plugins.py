@@ -164,12 +164,13 @@ def test_a_model_without_hooks_is_deterministic_and_overlaid_with_memory(worlds)
         assert (tiles[seen] == w.tiles[seen]).all()
 
 
-def test_a_cap_of_zero_steps_runs_nothing(worlds):
+def test_a_cap_of_zero_is_the_size_scaled_cap_the_papers_100_on_10x10(worlds):
     from prism_plan.settings import NavigationConfig
 
-    model = _Plain()
-    r = run_episode(worlds[0], model, AStarPlanner(), seed=0, navigation=NavigationConfig(max_steps=0))
-    assert (r.steps, r.success, r.terminated, model.calls, r.path) == (0, False, "step-cap", 0, [worlds[0].start])
+    auto = run_episode(worlds[0], _Plain(), AStarPlanner(), seed=0, navigation=NavigationConfig(max_steps=0))
+    paper = run_episode(worlds[0], _Plain(), AStarPlanner(), seed=0, navigation=NavigationConfig(max_steps=100))
+    assert auto.steps > 0 and (auto.path, auto.success, auto.terminated) == (paper.path, paper.success,
+                                                                             paper.terminated)
 
 
 class _BeliefSpy:
