@@ -189,3 +189,12 @@ def test_scaling_refuses_bad_input_in_one_line(tmp_path, args, needle):
     result = CliRunner().invoke(main, ["scaling", *args, "--out", str(tmp_path / "s")])
     assert result.exit_code == 2 and needle in result.output and "Traceback" not in result.output
     assert not (tmp_path / "s").exists()
+
+
+def test_eval_worldmodel_refuses_a_world_model_tied_to_10x10(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[world]\nsize = 16\n")
+    result = CliRunner().invoke(main, ["eval-worldmodel", "--world-models", "unet,gan", "--worlds", "5",
+                                       "--config", str(cfg), "--out", str(tmp_path / "ev")])
+    assert result.exit_code == 2 and "world model 'gan' does not run on 16x16 grids" in result.output
+    assert "'unet'" not in result.output and "Traceback" not in result.output
