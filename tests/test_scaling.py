@@ -5,6 +5,7 @@ and the scaling study's command and page."""
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 
 import numpy as np
@@ -87,7 +88,7 @@ def test_an_episode_at_32x32_completes_with_legal_moves(world_model, planner):
     path = result.path
     assert path[0] == world.start and len(path) == result.steps + 1
     assert result.bumps == 0 and result.planner_failures == 0
-    for a, b in zip(path, path[1:]):
+    for a, b in itertools.pairwise(path):
         assert abs(a[0] - b[0]) + abs(a[1] - b[1]) == 1, (a, b)
         assert 0 <= b[0] < 32 and 0 <= b[1] < 32 and world.tiles[b] != WALL
     assert result.planned_steps > 0  # the planner really steered at this size
@@ -143,10 +144,10 @@ def test_compare_refuses_named_plugins_tied_to_10x10_in_one_line(tmp_path):
 # -- the study ---------------------------------------------------------------------------------
 
 def test_condition_metrics_divide_summed_times_by_summed_steps():
-    rows = [dict(success=True, steps=10, steps_all=10, planner_calls=5, fallback_steps=5, plan_time_s=0.01,
-                 model_time_s=0.02, wall_time_s=0.05),
-            dict(success=False, steps=30, steps_all=100, planner_calls=0, fallback_steps=30, plan_time_s=0.0,
-                 model_time_s=0.02, wall_time_s=0.1)]
+    rows = [{"success": True, "steps": 10, "steps_all": 10, "planner_calls": 5, "fallback_steps": 5,
+             "plan_time_s": 0.01, "model_time_s": 0.02, "wall_time_s": 0.05},
+            {"success": False, "steps": 30, "steps_all": 100, "planner_calls": 0, "fallback_steps": 30,
+             "plan_time_s": 0.0, "model_time_s": 0.02, "wall_time_s": 0.1}]
     m = condition_metrics(rows)
     assert m["success"] == 50.0 and m["success_se"] == pytest.approx(50.0)
     assert m["steps_all"] == 55.0 and m["steps_solved"] == 10.0

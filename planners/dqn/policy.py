@@ -21,7 +21,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from planners.dqn.checkpoints import DEFAULT_DIR, checkpoint_path, load_checkpoint, read_sidecar, sidecar_path
+from planners.dqn.checkpoints import (
+    DEFAULT_DIR,
+    checkpoint_path,
+    load_checkpoint,
+    read_sidecar,
+    sidecar_path,
+)
 from planners.dqn.network import QNetwork, encode_state, encode_states
 from prism_plan.files import checkpoint_provenance
 from prism_plan.interfaces import PluginContext, View

@@ -28,7 +28,9 @@ def command(run_dir: Path, gzip_log: bool) -> None:
     from prism_plan.store import DB_NAME
 
     if run_dir.is_dir() and not (run_dir / DB_NAME).is_file() and any(run_dir.glob(f"*/{DB_NAME}")):
-        from prism_plan.reporting.scaling import write_scaling_report  # a study: one run folder per size
+        from prism_plan.reporting.scaling import (
+            write_scaling_report,  # a study: one run folder per size
+        )
 
         click.echo(str(write_scaling_report(run_dir)))
         return
