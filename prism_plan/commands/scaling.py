@@ -11,6 +11,7 @@ configuration or plug-in code changed.  Then it writes the scaling page
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -107,7 +108,7 @@ def command(sizes: str, episodes: int, estimates: int, world_models: str, planne
                f"{estimates} estimate(s) x {episodes} episodes per level -> {out} ({total} episodes to run)",
                err=True)
     if total >= ESTIMATE_FROM:
-        n = workers or compare.os.cpu_count() or 1
+        n = workers or os.cpu_count() or 1
         seconds = sum(compare.estimate_seconds(units, configs[s], n) for s, units in pending.items() if units)
         click.echo(f"scaling: estimated time {compare._duration(seconds)} (a {compare.PILOT_EPISODES}-episode "
                    "pilot per condition, level and size); Ctrl-C keeps what is done and the same command resumes",
