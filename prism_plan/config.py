@@ -159,6 +159,8 @@ _RANGES: dict[tuple[str, str], tuple[float | None, float | None]] = {
     ("world", "path_slippery_prob"): (0.0, 1.0),
     ("world", "open_prob"): (0.0, 1.0),
     ("world", "open_slippery_prob"): (0.0, 1.0),
+    ("world", "scenario_cap_factor"): (1.0, None),
+    ("world", "scenario_cap_extra"): (0, None),
     ("sensors", "radius"): (0.0, None),
     ("sensors", "noise_sd"): (0.0, None),
     ("navigation", "max_steps"): (1, None),
@@ -257,7 +259,9 @@ def load_config(profile: str = "paper", path: str | Path | None = None,
             data = tomllib.loads(path.read_text(encoding="utf-8"))
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
-        config = apply_overrides(config, data, str(path))
+        from prism_plan.maps.source import resolve_paths  # [world] map/scenarios: relative to the file
+
+        config = apply_overrides(config, resolve_paths(data, path.parent), str(path))
     if overrides:
         config = apply_overrides(config, overrides)
     return config

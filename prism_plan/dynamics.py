@@ -20,6 +20,15 @@ The rules (paper, Compared Methods / DQN Baseline):
   terminal state and a learner may bootstrap from it).
 
 Slippery tiles cost more to a planner but move the agent like empty ones.
+
+On an 8-connected grid (``[world] connectivity = 8``) four diagonal actions
+follow the straight ones: 4 north-east, 5 north-west, 6 south-east, 7
+south-west (:data:`DIAGONAL_ACTIONS`, the order of
+:data:`prism_plan.maps.connectivity.DIAGONAL`).  A diagonal obeys MovingAI's
+rule: it is a bump unless the target and both orthogonal cells it passes are
+in bounds and not walls (no corner cutting).  :func:`legal_move` is that rule
+for any one move, and the evaluation loop applies it to planned and
+exploration moves on the true world.
 """
 
 from __future__ import annotations
@@ -29,13 +38,16 @@ from typing import Protocol
 
 import numpy as np
 
+from prism_plan.maps.connectivity import DIAGONAL, check_connectivity
 from prism_plan.tiles import ACTIONS, GOAL, WALL, Cell
 
-__all__ = ["NUM_ACTIONS", "PAPER_REWARDS", "Rewards", "RewardsLike", "StepOutcome",
-           "reward", "step", "truncated"]
+__all__ = ["DIAGONAL_ACTIONS", "NUM_ACTIONS", "PAPER_REWARDS", "Rewards", "RewardsLike", "StepOutcome",
+           "legal_move", "reward", "step", "truncated"]
 
-#: Size of the discrete action space.
+#: Size of the discrete action space (4-connected, the paper's).
 NUM_ACTIONS = len(ACTIONS)
+#: Actions 4-7 of an 8-connected grid: north-east, north-west, south-east, south-west.
+DIAGONAL_ACTIONS: tuple[Cell, ...] = DIAGONAL
 
 
 @dataclass(frozen=True)
@@ -78,20 +90,30 @@ class Rewards:
 PAPER_REWARDS = Rewards()
 
 
-def step(tiles: np.ndarray, pos: Cell, action: int) -> StepOutcome:
-    """Apply ``action`` (an index into ``ACTIONS``) at ``pos`` on the true world ``tiles``.
+def step(tiles: np.ndarray, pos: Cell, action: int, connectivity: int = 4) -> StepOutcome:
+    """Apply ``action`` (an index into ``ACTIONS``, or 4-7 diagonals when 8-connected) at ``pos``.
 
     ``tiles`` is a true world (no unknown cells, one goal cell); the goal is
     reached when the agent stands on the cell coded ``GOAL``.
     """
-    a = _action_index(action)
-    dr, dc = ACTIONS[a]
+    a = _action_index(action, check_connectivity(connectivity))
+    dr, dc = ACTIONS[a] if a < NUM_ACTIONS else DIAGONAL_ACTIONS[a - NUM_ACTIONS]
     r, c = int(pos[0]), int(pos[1])
     nxt = (r + dr, c + dc)
-    h, w = tiles.shape
-    bumped = not (0 <= nxt[0] < h and 0 <= nxt[1] < w) or int(tiles[nxt]) == WALL
+    bumped = not legal_move(tiles, (r, c), nxt)
     here = (r, c) if bumped else nxt
     return StepOutcome(next_pos=here, bumped=bumped, reached_goal=int(tiles[here]) == GOAL)
+
+
+def legal_move(tiles: np.ndarray, pos: Cell, nxt: Cell) -> bool:
+    """Whether one straight or diagonal move is possible on ``tiles``: the target in bounds and not a
+    wall, and for a diagonal both orthogonal cells it passes not walls (no corner cutting)."""
+    h, w = tiles.shape
+    r, c = pos
+    nr, nc = nxt
+    if not (0 <= nr < h and 0 <= nc < w) or tiles[nr, nc] == WALL:
+        return False
+    return r == nr or c == nc or (tiles[nr, c] != WALL and tiles[r, nc] != WALL)
 
 
 def reward(outcome: StepOutcome, rewards: RewardsLike = PAPER_REWARDS) -> float:
@@ -111,14 +133,15 @@ def truncated(outcome: StepOutcome, steps_taken: int, max_steps: int) -> bool:
     return not outcome.reached_goal and steps_taken >= max_steps
 
 
-def _action_index(action: object) -> int:
-    # ACTIONS[-1] would silently be "west": reject anything that is not 0..3.
+def _action_index(action: object, connectivity: int = 4) -> int:
+    # ACTIONS[-1] would silently be "west": reject anything that is not 0..3 (0..7 when 8-connected).
+    count = NUM_ACTIONS if connectivity == 4 else NUM_ACTIONS + len(DIAGONAL_ACTIONS)
+    names = "north, south, east, west" + ("" if connectivity == 4 else ", north-east, north-west, "
+                                          "south-east, south-west")
     try:
         a = int(action)  # type: ignore[call-overload]
     except (TypeError, ValueError):
-        raise ValueError(f"action must be an integer 0..{NUM_ACTIONS - 1} "
-                         f"(north, south, east, west), got {action!r}") from None
-    if a != action or not 0 <= a < NUM_ACTIONS:
-        raise ValueError(f"action must be an integer 0..{NUM_ACTIONS - 1} "
-                         f"(north, south, east, west), got {action!r}")
+        raise ValueError(f"action must be an integer 0..{count - 1} ({names}), got {action!r}") from None
+    if a != action or not 0 <= a < count:
+        raise ValueError(f"action must be an integer 0..{count - 1} ({names}), got {action!r}")
     return a

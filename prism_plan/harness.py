@@ -23,10 +23,10 @@ from prism_plan import registry
 from prism_plan.config import Config, section_dict
 from prism_plan.executors import execute  # noqa: F401  (the harness's executor, re-exported)
 from prism_plan.interfaces import PluginContext, build_plugin, hook
+from prism_plan.maps import source as world_source
 from prism_plan.navigation import PluginFailure, run_episode, run_episodes
 from prism_plan.seeds import agent_seed, world_seed
 from prism_plan.store import EpisodeRecord, ResultsStore
-from prism_plan.worlds import protocol_world
 
 
 @dataclass(frozen=True)
@@ -199,7 +199,7 @@ def run_unit(unit: WorkUnit, config: Config) -> list[dict[str, Any]]:
     base = config.protocol.seed
     worlds, seeds = [], []
     for episode in unit.episodes:
-        worlds.append(protocol_world(unit.randomness, episode, base, config.world))
+        worlds.append(world_source.episode_world(config, unit.randomness, episode))
         seeds.append(agent_seed(base, unit.condition.id, unit.estimate, unit.randomness, episode))
     lockstep = config.harness.engine == "lockstep"
     batches = ([list(range(len(worlds)))] if lockstep and lockstep_safe(decision)
@@ -211,7 +211,8 @@ def run_unit(unit: WorkUnit, config: Config) -> list[dict[str, Any]]:
         try:
             out = run_episodes([worlds[i] for i in batch], world_model, decision, [seeds[i] for i in batch],
                                kind=unit.condition.kind, batch=lockstep, navigation=config.navigation,
-                               sensors=config.sensors, costs=config.costs)
+                               sensors=config.sensors, costs=config.costs,
+                               connectivity=config.world.connectivity)
         except PluginFailure as exc:
             episodes = [unit.episodes[i] for i in batch]
             where = f"episode {episodes[0]}" if len(episodes) == 1 else f"episodes {episodes[0]}-{episodes[-1]}"
@@ -227,7 +228,7 @@ def run_unit(unit: WorkUnit, config: Config) -> list[dict[str, Any]]:
 def episode_row(unit: WorkUnit, episode: int, aseed: int, result: Any, wall_time_s: float,
                 config: Config) -> dict[str, Any]:
     """The database row of one episode (an :class:`~prism_plan.store.EpisodeRecord` as a dict)."""
-    cap = config.navigation.max_steps
+    cap = result.max_steps or config.navigation.max_steps  # a MovingAI scenario's own cap
     return EpisodeRecord(
         condition=unit.condition.id, estimate=unit.estimate, randomness=float(unit.randomness), episode=episode,
         world_seed=world_seed(config.protocol.seed, unit.randomness, episode), agent_seed=aseed,
@@ -252,23 +253,24 @@ def replay(config: Config, condition: Condition, estimate: int, randomness: floa
 
     world_model, decision = condition_parts(condition, config, estimate)
     base = config.protocol.seed
-    world = protocol_world(randomness, episode, base, config.world)
+    world = world_source.episode_world(config, randomness, episode)
     result = run_episode(world, world_model, decision,
                          agent_seed(base, condition.id, estimate, randomness, episode),
                          kind=condition.kind, navigation=replace(config.navigation, record_maps=True),
-                         sensors=config.sensors, costs=config.costs)
+                         sensors=config.sensors, costs=config.costs, connectivity=config.world.connectivity)
     return world, result
 
 
 def pending_units(store: ResultsStore, conditions: Sequence[Condition], config: Config) -> list[WorkUnit]:
     """The units still to run: episodes already in the store are skipped (resume)."""
     proto = config.protocol
+    chunk = world_source.unit_size(config)  # protocol.chunk_size, fewer on large maps
     units = []
     for condition in conditions:
         for estimate in range(proto.estimates):
             for level in proto.randomness_levels:
                 done = store.done_episodes(condition.id, estimate, level)
-                todo = [e for e in range(proto.episodes_per_level) if e not in done]
-                for i in range(0, len(todo), proto.chunk_size):
-                    units.append(WorkUnit(condition, estimate, float(level), tuple(todo[i:i + proto.chunk_size])))
+                todo = [e for e in range(world_source.episode_count(config, level)) if e not in done]
+                for i in range(0, len(todo), chunk):
+                    units.append(WorkUnit(condition, estimate, float(level), tuple(todo[i:i + chunk])))
     return units

@@ -28,6 +28,7 @@ import numpy as np
 from prism_plan import dynamics, outcomes
 from prism_plan.exploration import Explorer
 from prism_plan.interfaces import MapHypothesis, View, hook
+from prism_plan.maps.connectivity import bfs_moves
 from prism_plan.memory import Memory, goal_cells, overlay, overlay_belief
 from prism_plan.paths import InvalidPathError, validate_path
 from prism_plan.sensing import SensorConfig, sense
@@ -71,6 +72,8 @@ class EpisodeResult:
     model_time_s: float = 0.0
     last_hypothesis: np.ndarray | None = None
     last_memory: np.ndarray | None = None
+    max_steps: int | None = None
+    """This episode's step cap when the world sets its own (a MovingAI scenario's), else None."""
 
     def steps_all(self, cap: int) -> int:
         """Steps as the paper's all-episode mean counts them (failures: the cap)."""
@@ -131,27 +134,32 @@ class Episode:
     """
 
     def __init__(self, world: World, world_model: Any, decision: Any, seed: int, *, kind: str,
-                 navigation: NavigationConfig, sensors: SensorConfig, costs: TraversalCosts) -> None:
+                 navigation: NavigationConfig, sensors: SensorConfig, costs: TraversalCosts,
+                 connectivity: int = 4) -> None:
         self.world, self.kind = world, kind
         self.nav, self.sensors, self.costs = navigation, sensors, costs
+        # [world] connectivity: planned paths, exploration, moves and the shortest path follow it
+        self.connectivity = connectivity
+        self.max_steps = getattr(world, "max_steps", None) or navigation.max_steps  # a scenario's own cap
         self.world_model = _per_episode(world_model, seed)
         self.decision = _per_episode(decision, seed)
         self.model_rng, self.noise_rng = (np.random.default_rng(s)
                                           for s in np.random.SeedSequence(seed).spawn(2))
-        self.explorer = Explorer(random.Random(seed), history=navigation.history)
+        self.explorer = Explorer(random.Random(seed), history=navigation.history, connectivity=connectivity)
         self.memory = Memory(world.tiles.shape)
         self._sensed: dict[Cell, Any] = {}
         self._memory_view: np.ndarray | None = None
         self.pos = world.start
         self.visits: list[Cell] = [self.pos]
         self.result = EpisodeResult(success=False, steps=0, path=[self.pos],
-                                    shortest=bfs_distance(world.tiles, world.start, world.goal))
+                                    shortest=bfs_moves(world.tiles, world.start, world.goal, connectivity, WALL),
+                                    max_steps=getattr(world, "max_steps", None))
         self.stochastic = bool(hook(world_model, "stochastic", False))
         # A memory-less ablation may declare that only the current view is evidence.
         self.observation_only = hook(world_model, "overlay_source", "memory") == "observation"
         self.uses_belief = kind == "planner" and bool(hook(decision, "uses_belief", False))
         self.combined: np.ndarray | None = None
-        self.done = self.result.steps >= navigation.max_steps
+        self.done = self.result.steps >= self.max_steps
         if self.done:
             self._finish()
 
@@ -224,7 +232,7 @@ class Episode:
         if self.uses_belief or len(goals) == 1:
             goal = goals[0] if len(goals) == 1 else None
             nxt = self._planned_move(combined, goal)
-            if nxt is not None and self.world.tiles[nxt] == WALL:
+            if nxt is not None and self._blocked(nxt):
                 self.result.count(outcomes.Key.MOVE_INTO_WALL)
                 nxt = None  # "the planned movement cannot be executed"
         if nxt is None:
@@ -234,7 +242,7 @@ class Episode:
                 self._finish()
                 return
             self.result.fallback_steps += 1
-            if self.world.tiles[nxt] == WALL:  # a wall the (noisy) map called free: a bump, the step counts
+            if self._blocked(nxt):  # a wall the (noisy) map called free: a bump, the step counts
                 self.result.bumps += 1
                 nxt = self.pos
         else:
@@ -243,7 +251,7 @@ class Episode:
 
     def apply_action(self, action: int) -> None:
         """A policy's step: the environment's one step (:func:`prism_plan.dynamics.step`)."""
-        outcome = dynamics.step(self.world.tiles, self.pos, int(action))
+        outcome = dynamics.step(self.world.tiles, self.pos, int(action), self.connectivity)
         self.result.policy_steps += 1
         self.result.bumps += outcome.bumped  # a bump: the agent stays, the step counts
         self._move(outcome.next_pos)
@@ -256,8 +264,14 @@ class Episode:
         if nxt == self.world.goal:
             self.result.success = True
             self._finish()
-        elif self.result.steps >= self.nav.max_steps:
+        elif self.result.steps >= self.max_steps:
             self._finish()
+
+    def _blocked(self, nxt: Cell) -> bool:
+        """The move to ``nxt`` is impossible on the true world: a wall, or (8-connected) a cut corner."""
+        if self.connectivity == 4:
+            return self.world.tiles[nxt] == WALL
+        return not dynamics.legal_move(self.world.tiles, self.pos, nxt)
 
     def _finish(self) -> None:
         self.done = True
@@ -296,7 +310,7 @@ class Episode:
             try:
                 # A belief planner chooses where it heads: any end cell is accepted.
                 end = goal if goal is not None and not self.uses_belief else None
-                path = validate_path(answer, tiles, pos, end, self.costs)
+                path = validate_path(answer, tiles, pos, end, self.costs, self.connectivity)
             except InvalidPathError:
                 reason = outcomes.Key.INVALID_PATH
         if reason is not None:
@@ -360,6 +374,7 @@ def run_episodes(
     navigation: NavigationConfig | None = None,
     sensors: SensorConfig | None = None,
     costs: TraversalCosts | None = None,
+    connectivity: int = 4,
 ) -> list[EpisodeResult]:
     """Run episodes in lockstep; ``batch=False`` calls only the single-episode methods.
 
@@ -374,8 +389,8 @@ def run_episodes(
     sensor_cfg = sensors or SensorConfig()
     costs = costs or TraversalCosts()
     kind = kind or _infer_kind(decision)
-    episodes = [Episode(w, world_model, decision, s, kind=kind, navigation=nav, sensors=sensor_cfg, costs=costs)
-                for w, s in zip(worlds, seeds)]
+    episodes = [Episode(w, world_model, decision, s, kind=kind, navigation=nav, sensors=sensor_cfg, costs=costs,
+                        connectivity=connectivity) for w, s in zip(worlds, seeds)]
     live = [e for e in episodes if not e.done]
     while live:
         views = [e.observe() for e in live]
@@ -409,7 +424,8 @@ def run_episode(
     navigation: NavigationConfig | None = None,
     sensors: SensorConfig | None = None,
     costs: TraversalCosts | None = None,
+    connectivity: int = 4,
 ) -> EpisodeResult:
     """Run one episode alone (the sequential engine); ``seed`` drives every random choice."""
     return run_episodes([world], world_model, decision, [seed], kind=kind, batch=False,
-                        navigation=navigation, sensors=sensors, costs=costs)[0]
+                        navigation=navigation, sensors=sensors, costs=costs, connectivity=connectivity)[0]

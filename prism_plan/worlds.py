@@ -56,10 +56,33 @@ class WorldConfig:
     """Directions a deviation may take: "perpendicular-or-backward" (the paper's text) or "perpendicular"."""
     goal_anywhere_at_full_randomness: bool = True
     """At randomness 1.0 the goal may be anywhere (the paper's text); false keeps the offset rule there too."""
+    # -- the grid and where worlds come from (prism_plan.maps.source; not the paper's) ----------
+    connectivity: int = 4
+    """Grid moves: 4 (the paper's) or 8 (MovingAI's: diagonals cost √2, no corner cutting)."""
+    source: str = "generated"
+    """Where worlds come from: "generated" (the paper's generator) or "movingai" (a map and its scenarios)."""
+    map: str = ""
+    """source = "movingai": the .map file (relative to the config file or absolute; empty: the one the scenarios name)."""
+    scenarios: str = ""
+    """source = "movingai": the .scen file whose scenarios give every episode's start and goal."""
+    scenario_cap_factor: float = 4.0
+    """source = "movingai": step cap = ceil(factor x the scenario's optimal length) + scenario_cap_extra."""
+    scenario_cap_extra: int = 20
+    """source = "movingai": the constant of the step cap (see scenario_cap_factor)."""
 
     def __post_init__(self) -> None:
         if self.deviations not in DEVIATION_MODES:
             raise ValueError(f"world.deviations = {self.deviations!r}; accepted: {', '.join(DEVIATION_MODES)}")
+        if isinstance(self.connectivity, bool) or self.connectivity not in (4, 8):
+            raise ValueError(f"world.connectivity = {self.connectivity!r}; accepted: 4, 8")
+        if self.source not in WORLD_SOURCES:
+            raise ValueError(f"world.source = {self.source!r}; accepted: {', '.join(WORLD_SOURCES)}")
+        if self.source == "movingai" and not self.scenarios:
+            raise ValueError('world.source = "movingai" needs world.scenarios = "FILE.scen"')
+
+
+#: Values of ``world.source`` (see :mod:`prism_plan.maps.source`).
+WORLD_SOURCES = ("generated", "movingai")
 
 
 DEVIATION_MODES = ("perpendicular-or-backward", "perpendicular")

@@ -54,3 +54,36 @@ def heuristic(dr: int, dc: int, connectivity: int) -> float:
     if connectivity == 4:
         return float(dr + dc)
     return max(dr, dc) + (SQRT2 - 1.0) * min(dr, dc)
+
+
+
+def bfs_moves(tiles, start: Cell, goal: Cell, connectivity: int, wall: int) -> int:
+    """Fewest moves from ``start`` to ``goal`` (-1: unreachable) under ``connectivity``'s rules.
+
+    Moves are counted, not weighted: a diagonal is one move (an episode's
+    "steps" count moves too).  Passable means not ``wall``.
+    """
+    from collections import deque
+
+    import numpy as np
+
+    h, w = tiles.shape
+    width = w + 2  # a wall border: no bounds checks in the loop
+    free = np.zeros((h + 2, width), dtype=bool)
+    free[1:-1, 1:-1] = np.asarray(tiles) != wall
+    free = free.ravel().tolist()
+    steps = [(dr * width + dc, dr * width, dc) for dr, dc in MOVES[check_connectivity(connectivity)]]
+    s, g = (start[0] + 1) * width + start[1] + 1, (goal[0] + 1) * width + goal[1] + 1
+    dist = {s: 0}
+    queue = deque([s])
+    while queue:
+        i = queue.popleft()
+        if i == g:
+            return dist[i]
+        d = dist[i] + 1
+        for off, row, col in steps:
+            j = i + off
+            if free[j] and j not in dist and (not (row and col) or (free[i + row] and free[i + col])):
+                dist[j] = d
+                queue.append(j)
+    return -1
