@@ -143,6 +143,8 @@ HOOKS: dict[str, Any] = {
     "name": None,                 # a display name (default: the class name)
     "provenance": None,           # dict: what the built object was made from (checkpoints)
     "from_context": None,         # classmethod(ctx) -> plug-in
+    "grid_shapes": None,          # ((rows, cols), ...) the only grid shapes it runs on (None: any shape)
+    "world_sources": None,        # ("generated", ...) the [world] sources it runs on (None: any source)
     # world models
     "stochastic": False,          # redraw on a backtrack (the paper's resampling)
     "overlay_source": "memory",   # "observation": only the current view is evidence
@@ -153,7 +155,7 @@ HOOKS: dict[str, Any] = {
     "seed": None,                 # (seed) at every episode start, on the shared instance
     "for_episode": None,          # (seed) -> a per-episode instance (world models too)
     "uses_belief": False,         # plan(..., belief=MapHypothesis) at every step
-    "connectivities": (4,),       # the grid connectivities the constructor accepts (4 and/or 8)
+    "connectivities": (4,),       # the grid connectivities it accepts (4 and/or 8; policies too)
     "warm_up": None,              # () compile or load kernels before any timed call
     # policies
     "world_model": "memory",      # the world model whose hypothesis the policy reads

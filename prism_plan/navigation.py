@@ -33,7 +33,7 @@ from prism_plan.memory import Memory, goal_cells, overlay, overlay_belief
 from prism_plan.paths import InvalidPathError, validate_path
 from prism_plan.sensing import SensorConfig, sense
 from prism_plan.settings import NavigationConfig
-from prism_plan.tiles import WALL, Cell, TraversalCosts
+from prism_plan.tiles import GOAL, WALL, Cell, TraversalCosts
 from prism_plan.watchdog import TimeLimitExceeded, time_limit
 from prism_plan.worlds import World
 
@@ -147,6 +147,8 @@ class Episode:
                                           for s in np.random.SeedSequence(seed).spawn(2))
         self.explorer = Explorer(random.Random(seed), history=navigation.history, connectivity=connectivity)
         self.memory = Memory(world.tiles.shape)
+        if getattr(world, "goal_known", False):  # a MovingAI query: the goal cell is given, the terrain is not
+            self.memory.tiles[world.goal] = GOAL
         self._sensed: dict[Cell, Any] = {}
         self._memory_view: np.ndarray | None = None
         self.pos = world.start

@@ -69,6 +69,8 @@ class WorldConfig:
     """source = "movingai": step cap = ceil(factor x the scenario's optimal length) + scenario_cap_extra."""
     scenario_cap_extra: int = 20
     """source = "movingai": the constant of the step cap (see scenario_cap_factor)."""
+    scenario_goal_known: bool = True
+    """source = "movingai": the agent knows the goal cell from the start (a query's goal is given; the terrain is not); false: the goal is a tile to find, as on generated worlds."""
 
     def __post_init__(self) -> None:
         if self.deviations not in DEVIATION_MODES:

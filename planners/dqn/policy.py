@@ -38,6 +38,8 @@ class DQNPolicy:
     world_model_estimate: int | None = None
     #: Whether the state is the current field of view instead of the overlaid map.
     uses_observation = False
+    #: The Q-network reads 10x10 maps and moves in four directions.
+    grid_shapes = ((10, 10),)
 
     def __init__(self, net: QNetwork, meta: dict | None = None, cache_size: int = 4096,
                  path: str | Path | None = None) -> None:

@@ -120,6 +120,9 @@ def command(world_models: str | None, planners: str | None, policies: str | None
                 click.echo(f"warning: skipping policy {name!r}: its world model {wm!r} fails to load", err=True)
                 pols.remove(name)
     conditions = build_conditions(wms, pls, pols)
+    conditions = _runnable(conditions, config, named={"worldmodel": wms if world_models is not None else [],
+                                                      "planner": pls if planners is not None else [],
+                                                      "policy": pols if policies is not None else []})
     out = out or Path("runs") / profile
     workers = workers or os.cpu_count() or 1
     executor = config.harness.executor
@@ -158,8 +161,7 @@ def command(world_models: str | None, planners: str | None, policies: str | None
         total = sum(len(u.episodes) for u in units)
         done_before = sum(store.count(c.id) for c in conditions)
         click.echo(f"{len(conditions)} conditions x {config.protocol.estimates} estimates x "
-                   f"{len(config.protocol.randomness_levels)} levels x {config.protocol.episodes_per_level} "
-                   f"episodes -> {out}  ({done_before} episodes already stored, {total} to run, "
+                   f"{_levels_text(config)} -> {out}  ({done_before} episodes already stored, {total} to run, "
                    f"{workers} worker{'s' if workers > 1 else ''}, executor {executor})", err=True)
         if total >= PILOT_FROM:
             click.echo(f"estimated time: {_duration(estimate_seconds(units, config, workers))} "
@@ -222,6 +224,47 @@ def command(world_models: str | None, planners: str | None, policies: str | None
         click.echo(f"report: {path}", err=True)
 
 
+def _levels_text(config) -> str:
+    """The protocol's levels x episodes, as the run plays them (a map's levels are bucket ranges)."""
+    from prism_plan.maps import source as world_source
+
+    levels = config.protocol.randomness_levels
+    if not world_source.is_fixed_map(config):
+        return f"{len(levels)} levels x {config.protocol.episodes_per_level} episodes"
+    counts = "/".join(str(world_source.episode_count(config, lv)) for lv in sorted(levels))
+    return f"{len(levels)} bucket ranges x {counts} scenarios of {world_source.load(config).scen_path.name}"
+
+
+def _runnable(conditions, config, named: dict[str, list[str]]):
+    """The conditions whose plug-ins can run on the configured worlds (prism_plan.capabilities).
+
+    A refused plug-in the user named is an error (one line: each one and why);
+    one that is only there by default is skipped with a warning.
+    """
+    from prism_plan.capabilities import refusals, refused_conditions
+    from prism_plan.maps import source as world_source
+
+    if world_source.is_fixed_map(config):
+        world_source.load(config)  # a missing or broken map or scenario file: one line, before anything runs
+    refused = refusals(conditions, config)
+    if not refused:
+        return conditions
+    hard = [reason for (kind, name), reason in refused.items() if name in named.get(kind, [])]
+    hard += [f"policy {c.decision!r} (it reads the {reason})" for c in conditions
+             if c.kind == "policy" and c.decision in named["policy"]
+             and (reason := refused.get(("worldmodel", c.world_model)))]
+    if hard:
+        raise UserError("cannot run on these worlds: " + "; ".join(dict.fromkeys(hard))
+                        + "; leave it out of --world-models/--planners/--policies")
+    skipped = refused_conditions(conditions, refused)
+    for reason in refused.values():
+        click.echo(f"warning: skipping {reason}", err=True)
+    left = [c for c in conditions if c not in skipped]
+    if not left:
+        raise UserError("no condition can run on these worlds: " + "; ".join(refused.values()))
+    return left
+
+
 #: Runs of at least this many episodes print an estimated time first.
 PILOT_FROM = 2000
 PILOT_EPISODES = 2
@@ -236,6 +279,7 @@ def estimate_seconds(units, config, workers: int) -> float:
     import torch
 
     from prism_plan.harness import WorkUnit, run_unit
+    from prism_plan.maps.source import episode_count
 
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
@@ -244,9 +288,12 @@ def estimate_seconds(units, config, workers: int) -> float:
         for condition in {u.condition.id: u.condition for u in units}.values():
             t0 = time.perf_counter()
             levels = config.protocol.randomness_levels
+            pilots = 0
             for level in levels:
-                run_unit(WorkUnit(condition, 0, float(level), tuple(range(PILOT_EPISODES))), config)
-            per_episode[condition.id] = (time.perf_counter() - t0) / (PILOT_EPISODES * len(levels))
+                episodes = tuple(range(min(PILOT_EPISODES, episode_count(config, level))))
+                run_unit(WorkUnit(condition, 0, float(level), episodes), config)
+                pilots += len(episodes)
+            per_episode[condition.id] = (time.perf_counter() - t0) / max(1, pilots)
     finally:
         torch.set_num_threads(threads)
     work = sum(per_episode[u.condition.id] * len(u.episodes) for u in units)

@@ -24,6 +24,10 @@ How scenarios fill the protocol's grid of levels x episodes x estimates:
   its scenario count)`` episodes (no scenario is played twice).
 * **Estimates** replay the same scenarios with other agent seeds and, for
   learned models, other checkpoints, as on generated worlds.
+* **The goal is given** (``world.scenario_goal_known = true``, the default): the
+  agent's memory holds the goal cell from the first step, as a MovingAI query
+  states its goal; the terrain is unknown until seen.  ``false`` makes the goal
+  a tile to find, as on generated worlds.
 * **Step cap** per scenario: ``ceil(world.scenario_cap_factor x optimal) +
   world.scenario_cap_extra`` (defaults 4 and 20; ``optimal`` is the file's
   length), in place of ``navigation.max_steps``.
@@ -63,6 +67,8 @@ class ScenarioWorld(World):
     max_steps: int | None = None
     scenario: Scenario | None = None
     bucket_range: tuple[int, int] = (0, 0)
+    goal_known: bool = False
+    """The agent's memory holds the goal cell from the start (``world.scenario_goal_known``)."""
 
 
 @dataclass(frozen=True)
@@ -188,7 +194,8 @@ def episode_world(config: Any, level: float, episode: int) -> World:
     tiles = src.tiles.copy()
     tiles[sc.goal] = GOAL
     return ScenarioWorld(tiles=tiles, start=sc.start, goal=sc.goal, randomness=float(level),
-                         max_steps=step_cap(sc.optimal, config.world), scenario=sc, bucket_range=lv.buckets)
+                         max_steps=step_cap(sc.optimal, config.world), scenario=sc, bucket_range=lv.buckets,
+                         goal_known=config.world.scenario_goal_known)
 
 
 def grid_shape(config: Any) -> tuple[int, int]:

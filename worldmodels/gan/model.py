@@ -110,6 +110,8 @@ class GANWorldModel:
     name = "gan"
     stochastic = True
     overlay_source = "memory"
+    #: The generator is a fully connected network over 10x10 maps: it runs on nothing else.
+    grid_shapes = ((10, 10),)
 
     def __init__(self, params: dict[str, torch.Tensor], cfg: GANConfig | None = None, *,
                  lidar: bool = False, size: int = 10, meta: dict[str, Any] | None = None) -> None:

@@ -49,6 +49,8 @@ class PosteriorWorldModel:
 
     name = "posterior"
     stochastic = False
+    #: A posterior over the generator's worlds: meaningless on a fixed map.
+    world_sources = ("generated",)
 
     def __init__(self, world: WorldConfig | None = None, levels: Sequence[float] = PAPER_LEVELS,
                  config: PosteriorConfig | None = None) -> None:

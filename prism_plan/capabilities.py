@@ -1,0 +1,74 @@
+"""Which plug-ins can run on a run's worlds: refused before any episode, with the reason.
+
+Three declared hooks (:data:`prism_plan.interfaces.HOOKS`) say what a plug-in
+can run on, read from the registered class before it is built; absent, a
+plug-in runs anywhere except on 8-connected grids:
+
+* ``grid_shapes``: the ``(rows, cols)`` shapes it runs on (a network trained on
+  10x10 grids declares ``((10, 10),)``); ``None``, any shape.
+* ``world_sources``: the ``[world] source`` values it runs on (a model of the
+  paper's generator declares ``("generated",)``); ``None``, any source.
+* ``connectivities``: the grid connectivities it accepts, default ``(4,)``: a
+  planner or policy that does not declare 8 is refused on 8-connected grids.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+from prism_plan import registry
+from prism_plan.interfaces import hook
+from prism_plan.maps import source as world_source
+
+KIND_NAMES = {"worldmodel": "world model", "planner": "planner", "policy": "policy"}
+
+
+def _shape(shape: Sequence[int]) -> str:
+    return f"{shape[0]}x{shape[1]}"
+
+
+def refusal(kind: str, name: str, config: Any) -> str | None:
+    """Why plug-in ``name`` of ``kind`` cannot run on this configuration's worlds, or None when it can."""
+    cls = registry.load(kind, name)
+    what = f"{KIND_NAMES.get(kind, kind)} {name!r}"
+    world = config.world
+    sources = hook(cls, "world_sources")
+    if sources is not None and world.source not in tuple(sources):
+        return (f"{what} runs only on world source(s) {', '.join(map(str, sources))}, not "
+                f"[world] source = {world.source!r}")
+    shapes = hook(cls, "grid_shapes")
+    if shapes is not None:
+        shape = world_source.grid_shape(config)
+        accepted = [tuple(int(x) for x in s) for s in shapes]
+        if shape not in accepted:
+            where = (f"the map {world_source.load(config).map_path.name} is {_shape(shape)}"
+                     if world_source.is_fixed_map(config) else f"the worlds are {_shape(shape)}")
+            return f"{what} runs only on {' or '.join(_shape(s) for s in accepted)} grids ({where})"
+    if kind in ("planner", "policy"):
+        accepted_conn = tuple(int(c) for c in hook(cls, "connectivities"))
+        if world.connectivity not in accepted_conn:
+            return (f"{what} supports connectivity {' and '.join(map(str, accepted_conn))} only, not "
+                    f"[world] connectivity = {world.connectivity}")
+    return None
+
+
+def refusals(conditions: Iterable[Any], config: Any) -> dict[tuple[str, str], str]:
+    """Every refused plug-in of the conditions, ``(kind, name) -> reason``, in first-seen order."""
+    out: dict[tuple[str, str], str] = {}
+    seen: set[tuple[str, str]] = set()
+    for c in conditions:
+        for key in (("worldmodel", c.world_model), (c.kind, c.decision)):
+            if key in seen:
+                continue
+            seen.add(key)
+            reason = refusal(*key, config)
+            if reason is not None:
+                out[key] = reason
+    return out
+
+
+def refused_conditions(conditions: Iterable[Any], refused: dict[tuple[str, str], str]) -> list[Any]:
+    """The conditions that use a refused plug-in."""
+    return [c for c in conditions
+            if ("worldmodel", c.world_model) in refused or (c.kind, c.decision) in refused]
