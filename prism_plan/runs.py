@@ -15,6 +15,7 @@ from typing import Any
 from prism_plan.config import Config, from_dict, identity_differences, to_dict, to_toml
 from prism_plan.errors import UserError
 from prism_plan.files import atomic_write_bytes, atomic_write_text  # noqa: F401  (re-exported)
+from prism_plan.maps.source import largest_cap
 from prism_plan.metrics import summarise
 from prism_plan.store import DB_NAME, ResultsStore
 
@@ -62,9 +63,9 @@ def require_run(run_dir: Path) -> tuple[ResultsStore, Config]:
 def write_summary(store: ResultsStore, run_dir: Path, config: Config) -> dict[str, Any]:
     rows = store.episode_summaries()  # once, without decoding paths: neither summary reads them
     summary = {
-        "conditions": summarise(rows, config.navigation.max_steps),
+        "conditions": summarise(rows, largest_cap(config)),  # a MovingAI run: its longest scenario cap
         "protocol": to_dict(config)["protocol"],
-        "max_steps": config.navigation.max_steps,
+        "max_steps": largest_cap(config),
         "condition_info": {c["condition"]: c for c in store.conditions()},
         # condition -> estimate -> what its plug-ins were built from (checkpoint hashes, epochs)
         "provenance": {c: {str(e): d for e, d in per.items()} for c, per in store.all_provenance().items()},

@@ -225,3 +225,29 @@ def largest_cap(config: Any) -> int:
         return config.navigation.max_steps
     return max(step_cap(src.scenarios[k].optimal, config.world)
                for lv in src.levels.values() for k in lv.scenarios[:config.protocol.episodes_per_level])
+
+
+def compares_to_paper(config: Any) -> bool:
+    """Whether the run's worlds are the paper's (generated, 10x10, 4-connected): reports show the paper's numbers only then."""
+    world = config.world
+    return world.source == "generated" and world.size == 10 and world.connectivity == 4
+
+
+def describe(config: Any) -> dict[str, Any] | None:
+    """What a fixed-map run plays, for the report's opening; None on generated worlds."""
+    if not is_fixed_map(config):
+        return None
+    cfg = config.world
+    out: dict[str, Any] = {"map": Path(cfg.map).name if cfg.map else "", "scenarios": Path(cfg.scenarios).name,
+                           "connectivity": cfg.connectivity, "factor": f"{cfg.scenario_cap_factor:g}",
+                           "extra": cfg.scenario_cap_extra, "goal_known": cfg.scenario_goal_known,
+                           "levels": [], "shape": None}
+    try:
+        src = load(config)
+    except UserError:  # the files have moved since the run: what the configuration says
+        return out
+    h, w = src.shape
+    out.update(map=src.map_path.name, shape=f"{w}×{h}", largest_cap=largest_cap(config),
+               levels=[{"value": f"{v:.2f}", "label": lv.label, "episodes": episode_count(config, v)}
+                       for v, lv in sorted(src.levels.items())])
+    return out

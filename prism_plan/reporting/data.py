@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from prism_plan.config import Config, ConfigError, load_config
+from prism_plan.maps.source import largest_cap
 from prism_plan.metrics import level_key, summarise
 from prism_plan.reporting.paper_values import PAPER_NAMES
 from prism_plan.runs import CONFIG_NAME, RUN_INFO_NAME, SUMMARY_NAME, RunFolderError, require_run
@@ -165,7 +166,7 @@ def load_run(run_dir: Path) -> RunData:
     config_path = run_dir / CONFIG_NAME
     return RunData(
         run_dir=run_dir, config=config, conditions=table, rows=rows,
-        summary=summarise(rows, config.navigation.max_steps), levels=levels,
+        summary=summarise(rows, largest_cap(config)), levels=levels,
         run_info=_read_json(run_dir / RUN_INFO_NAME),
         worldmodel_eval=_read_json(run_dir / WORLDMODEL_EVAL_NAME),
         config_text=config_path.read_text(encoding="utf-8") if config_path.is_file() else "",

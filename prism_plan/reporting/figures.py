@@ -20,6 +20,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from prism_plan.maps import source as world_source
 from prism_plan.reporting import paper_values as paper
 from prism_plan.reporting.data import RunData, label
 
@@ -109,7 +110,8 @@ def _is_policy(run: RunData, cond: str) -> bool:
 
 def _level_panel(ax: Any, run: RunData, ids: list[str], col: dict[str, Any], metric: str) -> bool:
     """Draw one panel of a level plot; True if it shows paper values."""
-    lo, hi = bounds(metric, run.config.navigation.max_steps)
+    lo, hi = bounds(metric, world_source.largest_cap(run.config))
+    paper_world = world_source.compares_to_paper(run.config)  # other worlds: no paper values
     with_paper = False
     for cond in ids:
         xs, ys, es = [], [], []
@@ -122,15 +124,18 @@ def _level_panel(ax: Any, run: RunData, ids: list[str], col: dict[str, Any], met
         if xs:
             ax.errorbar(xs, ys, yerr=clipped_errors(ys, es, lo, hi), marker="o", capsize=3, color=col[cond],
                         label=text(label(cond)))
-        pub = [(lv, v[metric]) for lv, v in sorted(paper.TABLE1.get(cond, {}).items())]
+        pub = [(lv, v[metric]) for lv, v in sorted(paper.TABLE1.get(cond, {}).items())] if paper_world else []
         if pub:
             with_paper = True
             py = [p[1][0] for p in pub]
             ax.errorbar([p[0] + 0.012 for p in pub], py, yerr=clipped_errors(py, [p[1][1] for p in pub], lo, hi),
                         marker="o", markerfacecolor="white", linestyle="--", capsize=2, alpha=0.75,
                         color=col[cond])
-    ax.set_xlabel("goal randomness")
+    labels = world_source.level_labels(run.config)  # a MovingAI run's levels are bucket ranges
+    ax.set_xlabel("scenario buckets" if labels else "goal randomness")
     ax.set_xticks(run.levels)
+    if labels:
+        ax.set_xticklabels([labels.get(float(lv), f"{lv:g}").replace("buckets ", "") for lv in run.levels])
     ax.grid(alpha=0.3)
     return with_paper
 
@@ -267,7 +272,7 @@ def heatmap(run: RunData, out_dir: Path, name: str) -> str | None:
             m = run.overall(cond)
             if m and m[metric]["mean"] is not None:
                 grid[wms.index(w), pls.index(p)] = m[metric]["mean"]
-        lo, hi = _scale(grid, *bounds(metric, run.config.navigation.max_steps))
+        lo, hi = _scale(grid, *bounds(metric, world_source.largest_cap(run.config)))
         im = ax.imshow(grid, cmap=cmap, vmin=lo, vmax=hi, aspect="auto")
         for r in range(len(wms)):
             for c in range(len(pls)):

@@ -20,6 +20,7 @@ from typing import Any
 
 import jinja2
 
+from prism_plan.maps import source as world_source
 from prism_plan.reporting import checkpoints, episodes, figures, protocol, tables
 from prism_plan.reporting import paper_values as paper
 from prism_plan.reporting.benchmark_log import LOG_NAME, write_benchmark_log
@@ -74,7 +75,7 @@ def shown_command(command: str | None) -> str | None:
 
 
 def _figures(run: RunData, out: Path) -> dict[str, Any]:
-    cap = run.config.navigation.max_steps
+    cap = world_source.largest_cap(run.config)
     sd = ("World model + planner conditions and learned policies have a panel each, on their own scale. "
           "Error bars: sample SD across the estimate-level values, stopped at the quantity's bounds")
     if len(figures.figure_ids(run)) < len(run.ids):
@@ -165,8 +166,9 @@ def context(run: RunData, out: Path) -> dict[str, Any]:
         "has_database": run.has_database,
         "n_conditions": len(run.ids), "n_episodes": run.n_episodes,
         "estimates": proto.estimates, "episodes_per_level": proto.episodes_per_level,
-        "levels": ", ".join(f"{x:.2f}" for x in run.levels), "cap": run.config.navigation.max_steps,
+        "levels": ", ".join(f"{x:.2f}" for x in run.levels), "cap": world_source.largest_cap(run.config),
         "size": run.config.world.size,
+        "fixed_map": world_source.describe(run.config),  # [world] source = "movingai": what the run plays
         "protocol": protocol.describe(run),
         "paper_protocol": (proto.estimates == 5 and proto.episodes_per_level == 200
                            and run.config.navigation.max_steps == 100),
@@ -177,7 +179,8 @@ def context(run: RunData, out: Path) -> dict[str, Any]:
         "table3": tables.table3(run), "table3_headings": tables.TABLE3_HEADINGS,
         "table1": tables.table1(run, tables.table1_primary(run)), "table1_headings": tables.TABLE1_HEADINGS,
         "table1_rest": tables.table1(run, [c for c in run.ids if c not in tables.table1_primary(run)]),
-        "table2": tables.table2(run), "comparisons": tables.comparisons(run),
+        "table2": tables.table2(run),
+        "comparisons": tables.comparisons(run) if world_source.compares_to_paper(run.config) else [],
         "paired": paired_rows(run), "paired_baseline": "centre-prior+astar",
         "figs": figs, "fig3_paper": paper.FIGURE3, "fig3_missing": [label(c) for c in missing_fig3],
         "matrix_world_models": wms, "matrix_planners": pls,

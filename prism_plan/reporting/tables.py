@@ -6,6 +6,7 @@ from typing import Any
 
 from prism_plan import outcomes
 from prism_plan.metrics import METRICS, format_mean_sd
+from prism_plan.maps import source as world_source
 from prism_plan.reporting import paper_values as paper
 from prism_plan.reporting.data import RunData, label
 
@@ -53,14 +54,15 @@ def table3(run: RunData) -> list[dict[str, Any]]:
     for cond in run.ids:
         r = planner_outcomes(run, cond)
         overall = run.overall(cond)
-        published = paper.TABLE3.get(cond, {})
-        excess_paper = paper.OVERALL_EXCESS.get(cond)
+        paper_world = world_source.compares_to_paper(run.config)  # other worlds: no paper values
+        published = paper.TABLE3.get(cond, {}) if paper_world else {}
+        excess_paper = paper.OVERALL_EXCESS.get(cond) if paper_world else None
         estimates = run.summary.get(cond, {}).get("estimates", [])
         rows.append({
             "condition": cond, "label": label(cond),
             "estimates": len(estimates),
             "episodes": sum(e["episodes"] for e in estimates),
-            "in_paper": cond in paper.TABLE3,
+            "in_paper": paper_world and cond in paper.TABLE3,
             "failure_rate": _percent(r["failure_rate"]), "fallback_rate": _percent(r["fallback_rate"]),
             "mostly_fallback": r["mostly_fallback"], "outcomes": outcomes.describe(r),
             "cells": [
@@ -79,21 +81,26 @@ TABLE3_HEADINGS = ("Success rate (%)", "All-episode steps", "Successful-episode 
 
 
 def table1_primary(run: RunData) -> list[str]:
-    """The conditions Table 1 shows first: the paper's that this run has (all, if it has none)."""
+    """The conditions Table 1 shows first: the paper's that this run has (all, if it has none or its
+    worlds are not the paper's)."""
+    if not world_source.compares_to_paper(run.config):
+        return list(run.ids)
     return [c for c in run.ids if c in paper.TABLE1] or list(run.ids)
 
 
 def table1(run: RunData, conditions: list[str] | None = None) -> list[dict[str, Any]]:
     """Per-level outcomes: one group per randomness level, one row per condition (Table 1)."""
     groups = []
+    paper_world = world_source.compares_to_paper(run.config)
+    labels = world_source.level_labels(run.config) or {}  # a MovingAI run's levels are bucket ranges
     for level in run.levels:
         rows = []
         for cond in run.ids if conditions is None else conditions:
             ours = run.by_level(cond, level)
-            published = paper.table1(cond, level) or {}
+            published = (paper.table1(cond, level) or {}) if paper_world else {}
             rows.append({"condition": cond, "label": label(cond),
                          "cells": [cell(ours and ours[m], published.get(m)) for m in METRICS]})
-        groups.append({"level": f"{level:.2f}", "rows": rows})
+        groups.append({"level": f"{level:.2f}", "label": labels.get(float(level)), "rows": rows})
     return groups
 
 
