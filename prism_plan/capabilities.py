@@ -25,7 +25,8 @@ KIND_NAMES = {"worldmodel": "world model", "planner": "planner", "policy": "poli
 
 
 def _shape(shape: Sequence[int]) -> str:
-    return f"{shape[0]}x{shape[1]}"
+    """``(rows, cols)`` as MovingAI writes sizes: width x height."""
+    return f"{shape[1]}x{shape[0]}"
 
 
 def refusal(kind: str, name: str, config: Any) -> str | None:
