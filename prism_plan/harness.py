@@ -24,6 +24,7 @@ from prism_plan.config import Config, section_dict
 from prism_plan.executors import execute  # noqa: F401  (the harness's executor, re-exported)
 from prism_plan.interfaces import PluginContext, build_plugin, hook
 from prism_plan.maps import source as world_source
+from prism_plan.maps.connectivity import travelled
 from prism_plan.navigation import PluginFailure, run_episode, run_episodes
 from prism_plan.seeds import agent_seed, world_seed
 from prism_plan.store import EpisodeRecord, ResultsStore
@@ -240,7 +241,7 @@ def episode_row(unit: WorkUnit, episode: int, aseed: int, result: Any, wall_time
         resamples_adopted=result.resamples_adopted, bumps=result.bumps,
         terminated=result.terminated, plan_time_s=result.plan_time_s,
         model_time_s=result.model_time_s, wall_time_s=wall_time_s,
-        path=[list(p) for p in result.path]).as_row()
+        path=[list(p) for p in result.path], path_length=travelled(result.path)).as_row()
 
 
 def replay(config: Config, condition: Condition, estimate: int, randomness: float,

@@ -48,6 +48,7 @@ class EpisodeRecord:
     model_time_s: float
     wall_time_s: float
     path: list                # [[row, col], ...] from start to the last cell
+    path_length: float | None = None  # length travelled: 1 per straight move, √2 per diagonal, 0 per bump
 
     def as_row(self) -> dict[str, Any]:
         """The record as a plain dict (shallow: ``dataclasses.asdict`` would deep-copy the path)."""
@@ -67,8 +68,11 @@ def _column_sql(f: Any) -> str:
 EPISODE_COLUMNS = tuple(f.name for f in fields(EpisodeRecord))
 
 #: Bumped whenever a table changes; ``PRAGMA user_version`` holds it.  Version 1 is the
-#: unversioned schema of prism-plan 0.1 before this field (same tables; migrated by stamping).
-SCHEMA_VERSION = 2
+#: unversioned schema of prism-plan 0.1 before this field (same tables; migrated by stamping);
+#: version 3 added ``path_length`` (older rows keep NULL there).
+SCHEMA_VERSION = 3
+#: Nullable columns added since version 1: an older database gets them (NULL) when opened.
+ADDED_COLUMNS = {"path_length": "REAL"}
 
 SCHEMA = f"""
 CREATE TABLE IF NOT EXISTS meta (
@@ -119,10 +123,14 @@ class ResultsStore:
         tables = {r[0] for r in self._db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
         if "episodes" in tables:
             have = [r[1] for r in self._db.execute("PRAGMA table_info(episodes)")]
-            missing = [c for c in EPISODE_COLUMNS if c not in have]
+            missing = [c for c in EPISODE_COLUMNS if c not in have and c not in ADDED_COLUMNS]
             if missing:
                 raise UserError(f"{str(self.path)!r} has an episodes table without the columns "
                                 f"{', '.join(missing)}; it is not a results database this prism-plan can read")
+            with self._db:  # version 2 -> 3: the columns added since, NULL in old rows
+                for column, sql_type in ADDED_COLUMNS.items():
+                    if column not in have:
+                        self._db.execute(f"ALTER TABLE episodes ADD COLUMN {column} {sql_type}")
         self._db.executescript(SCHEMA)
         if version < SCHEMA_VERSION:
             with self._db:  # version 1 -> 2: same tables; stamp the version

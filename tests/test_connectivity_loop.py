@@ -14,7 +14,7 @@ from prism_plan import dynamics
 from prism_plan.config import load_config
 from prism_plan.exploration import Explorer
 from prism_plan.harness import WorkUnit, planner_condition, policy_condition, run_unit
-from prism_plan.maps.connectivity import bfs_moves
+from prism_plan.maps.connectivity import SQRT2, bfs_moves, travelled
 from prism_plan.maps.movingai import read_map
 from prism_plan.maps.source import episode_count, episode_world
 from prism_plan.tiles import WALL
@@ -39,7 +39,9 @@ def test_paper_conditions_give_the_rows_recorded_before_connectivity(condition, 
     rows = []
     for level in (0.0, 0.5, 1.0):
         rows += run_unit(WorkUnit(condition, 1, level, tuple(range(12))), config)
-    rows = [{k: v for k, v in r.items() if k not in TIMING} for r in rows]
+    added = {"path_length"}  # a column added since: every column that existed then must be unchanged
+    assert all(r["path_length"] == travelled(r["path"]) for r in rows)
+    rows = [{k: v for k, v in r.items() if k not in TIMING and k not in added} for r in rows]
     assert hashlib.sha256(json.dumps(rows, sort_keys=True).encode()).hexdigest()[:16] == digest
 
 
@@ -153,3 +155,43 @@ def test_8_connected_runs_record_8_connected_shortest_paths(tmp_path):
         world = episode_world(config, 0.0, row["episode"])
         assert tuple(row["path"][0]) == world.start
         assert row["shortest"] == bfs_moves(tiles, world.start, world.goal, 8, WALL)
+
+
+@pytest.mark.parametrize(("cells", "length"), [
+    ([(0, 0)], 0.0), ([(0, 0), (0, 1), (1, 2)], 1.0 + SQRT2), ([(0, 0), (0, 0), (1, 0)], 1.0)],
+    ids=["no-move", "straight-then-diagonal", "bump-then-straight"])
+def test_path_length_weighs_diagonals_by_sqrt2_and_bumps_by_zero(cells, length):
+    assert travelled(cells) == pytest.approx(length)
+
+
+def test_8_connected_rows_record_the_travelled_length(tmp_path):
+    config = _tempt_config(tmp_path)
+    rows = run_unit(WorkUnit(planner_condition("memory", "astar"), 0, 0.5, (0, 1)), config)
+    for row in rows:
+        path = row["path"]
+        diagonals = sum(a[0] != b[0] and a[1] != b[1] for a, b in zip(path, path[1:]))
+        straight = sum((a[0] != b[0]) != (a[1] != b[1]) for a, b in zip(path, path[1:]))
+        assert row["path_length"] == pytest.approx(straight + SQRT2 * diagonals)
+        assert row["steps"] == len(path) - 1  # steps stay a count of moves
+    assert any(row["path_length"] != row["steps"] for row in rows)
+
+
+def test_a_version_2_database_gains_the_path_length_column(tmp_path):
+    import sqlite3
+
+    from prism_plan.store import ResultsStore
+
+    old = tmp_path / "v2.sqlite"
+    with ResultsStore(old):
+        pass
+    con = sqlite3.connect(old)
+    con.execute("ALTER TABLE episodes DROP COLUMN path_length")
+    con.execute("PRAGMA user_version = 2")
+    con.commit()
+    con.close()
+    with ResultsStore.open_existing(old) as store:
+        rows = run_unit(WorkUnit(planner_condition("memory", "astar"), 0, 0.0, (0,)), load_config("paper"))
+        store.write_episodes(rows)
+        assert [r["path_length"] for r in store.episodes()] == [rows[0]["path_length"]]
+    cols = [r[1] for r in sqlite3.connect(old).execute("PRAGMA table_info(episodes)")]
+    assert cols[-1] == "path_length"

@@ -206,7 +206,7 @@ def test_the_database_has_a_schema_version_and_an_old_one_is_migrated(tmp_path):
     con.close()
     with ResultsStore.open_existing(old):
         pass
-    assert sqlite3.connect(old).execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION == 2
+    assert sqlite3.connect(old).execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION == 3
     newer = tmp_path / "newer.sqlite"
     con = sqlite3.connect(newer)
     con.execute("PRAGMA user_version = 99")

@@ -87,3 +87,17 @@ def bfs_moves(tiles, start: Cell, goal: Cell, connectivity: int, wall: int) -> i
                 dist[j] = d
                 queue.append(j)
     return -1
+
+
+def travelled(cells) -> float:
+    """Length of an executed cell path: 1 per straight move, √2 per diagonal, 0 where the agent stayed (a bump).
+
+    Step counts ("steps") count moves; this is the metric that weighs them.
+    """
+    total = 0.0
+    for (r, c), (nr, nc) in zip(cells, cells[1:]):
+        if r != nr and c != nc:
+            total += SQRT2
+        elif r != nr or c != nc:
+            total += 1.0
+    return total

@@ -33,7 +33,9 @@ RUN_PROPERTIES: tuple[tuple[str, str, Any], ...] = (
     ("status", "ENUM", None),  # filled from the status enum
     ("steps", "INTEGER", lambda r: r["steps"]),
     ("steps_all", "INTEGER", lambda r: r["steps_all"]),
-    ("path_length", "REAL", lambda r: float(max(r["path_cells"] - 1, 0))),
+    # √2 per diagonal; rows stored before path_length existed: cells - 1 (4-connected, bumps counted)
+    ("path_length", "REAL", lambda r: (float(r["path_length"]) if r.get("path_length") is not None
+                                       else float(max(r["path_cells"] - 1, 0)))),
     ("shortest_path_length", "INTEGER", lambda r: r["shortest"]),
     ("excess_path_length", "INTEGER", lambda r: r["excess"]),
     ("randomness", "REAL", lambda r: r["randomness"]),
