@@ -41,6 +41,10 @@ __all__ = ["Episode", "EpisodeResult", "NavigationConfig", "PluginFailure", "bfs
            "run_episodes"]
 
 
+#: Maps of at most this many cells keep each cell's noise-free view for revisits (see Episode.observe).
+VIEW_CACHE_CELLS = 64 * 64
+
+
 class PluginFailure(RuntimeError):
     """A world model or policy raised during an episode; names the plug-in (not a user mistake)."""
 
@@ -150,6 +154,9 @@ class Episode:
         if getattr(world, "goal_known", False):  # a MovingAI query: the goal cell is given, the terrain is not
             self.memory.tiles[world.goal] = GOAL
         self._sensed: dict[Cell, Any] = {}
+        # Views are kept per cell only on small maps: a full-size view per visited cell of a 512x512
+        # map would hold gigabytes (the views are the same either way).
+        self._cache_views = self.sensors.noise_sd == 0.0 and world.tiles.size <= VIEW_CACHE_CELLS
         self._memory_view: np.ndarray | None = None
         self.pos = world.start
         self.visits: list[Cell] = [self.pos]
@@ -168,7 +175,7 @@ class Episode:
     # -- one step, in three parts: observe, interpret, move ------------------------------
     def observe(self) -> View:
         """Sense at the current cell, update memory, and return what the agent knows."""
-        obs = self._sensed.get(self.pos) if self.sensors.noise_sd == 0.0 else None
+        obs = self._sensed.get(self.pos) if self._cache_views else None
         if obs is None:
             obs = sense(self.world.tiles, self.pos, self.sensors, self.noise_rng)
             if self.sensors.noise_sd == 0.0:
@@ -177,7 +184,8 @@ class Episode:
                 for array in (obs.tiles, obs.visible, obs.lidar):
                     if array is not None:
                         array.flags.writeable = False
-                self._sensed[self.pos] = obs
+                if self._cache_views:
+                    self._sensed[self.pos] = obs
             self.memory.update(obs)
             self._memory_view = None
         if self._memory_view is None:  # the view's memory: a read-only copy, new when memory changed
