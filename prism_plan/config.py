@@ -259,7 +259,8 @@ def load_config(profile: str = "paper", path: str | Path | None = None,
             data = tomllib.loads(path.read_text(encoding="utf-8"))
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
-        from prism_plan.maps.source import resolve_paths  # [world] map/scenarios: relative to the file
+        # [world] map and scenarios are read relative to the file
+        from prism_plan.maps.source import resolve_paths
 
         config = apply_overrides(config, resolve_paths(data, path.parent), str(path))
     if overrides:

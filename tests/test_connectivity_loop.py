@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import json
 import random
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -139,7 +140,7 @@ def test_8_connected_episodes_make_only_legal_moves_on_a_tempting_map(tmp_path, 
         episodes = tuple(range(min(3, episode_count(config, level))))
         for row in run_unit(WorkUnit(condition, 0, float(level), episodes), config):
             path = [tuple(p) for p in row["path"]]
-            for a, b in zip(path, path[1:]):
+            for a, b in pairwise(path):
                 if a != b:  # a bump stays on its cell
                     assert _legal(tiles, a, b), (row["episode"], a, b)
                     tiles_moved += 1
@@ -169,8 +170,8 @@ def test_8_connected_rows_record_the_travelled_length(tmp_path):
     rows = run_unit(WorkUnit(planner_condition("memory", "astar"), 0, 0.5, (0, 1)), config)
     for row in rows:
         path = row["path"]
-        diagonals = sum(a[0] != b[0] and a[1] != b[1] for a, b in zip(path, path[1:]))
-        straight = sum((a[0] != b[0]) != (a[1] != b[1]) for a, b in zip(path, path[1:]))
+        diagonals = sum(a[0] != b[0] and a[1] != b[1] for a, b in pairwise(path))
+        straight = sum((a[0] != b[0]) != (a[1] != b[1]) for a, b in pairwise(path))
         assert row["path_length"] == pytest.approx(straight + SQRT2 * diagonals)
         assert row["steps"] == len(path) - 1  # steps stay a count of moves
     assert any(row["path_length"] != row["steps"] for row in rows)

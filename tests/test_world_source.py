@@ -145,7 +145,8 @@ def test_bad_world_settings_are_config_errors(tmp_path, body, message):
 
 
 def cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "prism_plan", *args], capture_output=True, text=True, timeout=300)
+    return subprocess.run([sys.executable, "-m", "prism_plan", *args], capture_output=True, text=True, timeout=300,
+                          check=False)
 
 
 @pytest.mark.parametrize(("options", "named"), [
@@ -178,8 +179,8 @@ def test_a_missing_scenario_file_is_one_line_naming_it(tmp_path):
 def _rows(out: Path) -> list[tuple]:
     db = sqlite3.connect(out / "results.sqlite")
     db.row_factory = sqlite3.Row
-    data = [tuple((k, r[k]) for k in r.keys() if k not in TIMING)
-            for r in db.execute("SELECT * FROM episodes ORDER BY condition, estimate, randomness, episode")]
+    query = "SELECT * FROM episodes ORDER BY condition, estimate, randomness, episode"
+    data = [tuple((k, r[k]) for k in r.keys() if k not in TIMING) for r in db.execute(query)]  # noqa: SIM118
     db.close()
     return data
 

@@ -25,6 +25,7 @@ column distances) for 8; both are admissible because every entry cost is >= 1.
 from __future__ import annotations
 
 import math
+from itertools import pairwise
 
 from prism_plan.tiles import Cell
 
@@ -95,7 +96,7 @@ def travelled(cells) -> float:
     Step counts ("steps") count moves; this is the metric that weighs them.
     """
     total = 0.0
-    for (r, c), (nr, nc) in zip(cells, cells[1:]):
+    for (r, c), (nr, nc) in pairwise(cells):
         if r != nr and c != nc:
             total += SQRT2
         elif r != nr or c != nc:

@@ -48,7 +48,13 @@ from typing import Any
 import numpy as np
 
 from prism_plan.errors import UserError
-from prism_plan.maps.movingai import Scenario, check_scenario, numbered_scenarios, read_map, resolve_map
+from prism_plan.maps.movingai import (
+    Scenario,
+    check_scenario,
+    numbered_scenarios,
+    read_map,
+    resolve_map,
+)
 from prism_plan.tiles import GOAL
 from prism_plan.worlds import World, WorldConfig, protocol_world
 
@@ -115,7 +121,7 @@ def resolve_paths(data: dict[str, Any], base: Path) -> dict[str, Any]:
 
 def step_cap(optimal: float, cfg: WorldConfig) -> int:
     """The step cap of a scenario: ``ceil(scenario_cap_factor x optimal) + scenario_cap_extra``."""
-    return int(math.ceil(cfg.scenario_cap_factor * float(optimal) - 1e-9)) + int(cfg.scenario_cap_extra)
+    return math.ceil(cfg.scenario_cap_factor * float(optimal) - 1e-9) + int(cfg.scenario_cap_extra)
 
 
 def split_levels(scenarios: tuple[Scenario, ...], levels: tuple[float, ...], where: str) -> dict[float, Level]:

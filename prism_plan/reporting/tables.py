@@ -5,8 +5,8 @@ from __future__ import annotations
 from typing import Any
 
 from prism_plan import outcomes
-from prism_plan.metrics import METRICS, format_mean_sd
 from prism_plan.maps import source as world_source
+from prism_plan.metrics import METRICS, format_mean_sd
 from prism_plan.reporting import paper_values as paper
 from prism_plan.reporting.data import RunData, label
 

@@ -13,7 +13,6 @@ lengths); buckets are ``floor(length / 4)`` as in MovingAI's files.
 from __future__ import annotations
 
 import random
-from pathlib import Path
 
 from make_scenarios import HERE, write
 
