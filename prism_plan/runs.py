@@ -15,8 +15,8 @@ from typing import Any
 from prism_plan.config import Config, from_dict, identity_differences, to_dict, to_toml
 from prism_plan.errors import UserError
 from prism_plan.files import atomic_write_bytes, atomic_write_text  # noqa: F401  (re-exported)
-from prism_plan.maps.source import largest_cap
-from prism_plan.metrics import summarise
+from prism_plan.maps.source import largest_cap, level_labels
+from prism_plan.metrics import level_key, summarise
 from prism_plan.store import DB_NAME, ResultsStore
 
 CONFIG_NAME = "config.toml"
@@ -70,6 +70,9 @@ def write_summary(store: ResultsStore, run_dir: Path, config: Config) -> dict[st
         # condition -> estimate -> what its plug-ins were built from (checkpoint hashes, epochs)
         "provenance": {c: {str(e): d for e, d in per.items()} for c, per in store.all_provenance().items()},
     }
+    if labels := level_labels(config):  # a MovingAI run: its "randomness" keys are bucket ranges
+        summary["levels"] = {"meaning": "scenario bucket ranges of world.scenarios, not goal randomness",
+                             "labels": {level_key(v): label for v, label in sorted(labels.items())}}
     from prism_plan.reporting.paired import PAIRED_BASELINE, PairingError, paired_differences
 
     try:  # every condition against the centre prior on the same worlds (the report's paired table)

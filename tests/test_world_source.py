@@ -223,3 +223,8 @@ def test_the_report_of_a_movingai_run_names_bucket_ranges_and_no_paper_values(te
     assert labels[0.0] == "bucket 0" and labels[1.0] == "buckets 5-6"  # 7 buckets over 5 levels: 1,1,2,1,2
     assert all(f"{v:.2f}: {lab}" in html for v, lab in labels.items())
     assert "Goal randomness 0.00" not in html and 'class="paper"' not in html
+    import json
+
+    summary = json.loads((full / "summary.json").read_text())
+    assert summary["levels"]["labels"] == {repr(float(v)): lab for v, lab in labels.items()}
+    assert set(summary["conditions"]["memory+astar"]["by_randomness"]) == set(summary["levels"]["labels"])
