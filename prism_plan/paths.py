@@ -38,11 +38,14 @@ def path_cost(tiles: np.ndarray, cells: Sequence[Cell], costs: TraversalCosts = 
     A diagonal step costs √2 times the entry cost of the cell it enters (see
     :mod:`prism_plan.maps.connectivity`); a 4-connected path has none.
     """
-    grid = costs.grid(tiles)
+    if len(cells) < 2:
+        return 0.0
+    # The entry costs of the path's cells only (costs.grid of the whole map is O(H x W) per call).
+    rows, cols = zip(*cells[1:])
+    entry = costs.grid(np.asarray(tiles)[list(rows), list(cols)])
     total = 0.0
-    prev = cells[0] if cells else None
-    for r, c in cells[1:]:
-        step = grid[r, c]
+    prev = cells[0]
+    for (r, c), step in zip(cells[1:], entry):
         if r != prev[0] and c != prev[1]:
             step = step * SQRT2
         total += step
