@@ -27,6 +27,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from prism_plan.harness import Condition, replay
+from prism_plan.maps import source as world_source
 from prism_plan.reporting.data import EXAMPLES_NAME, RunData, episode_path, label
 from prism_plan.reporting.figures import DPI, save
 from prism_plan.runs import atomic_write_text
@@ -117,6 +118,8 @@ def _replay(run: RunData, cond: dict[str, Any], row: dict[str, Any], path: list)
     except Exception as exc:  # noqa: BLE001 - a plug-in may be gone or broken; still draw
         first = str(exc).splitlines()[0] if str(exc) else ""
         note = f"not replayed ({type(exc).__name__}: {first})"
+    if world is None and world_source.is_fixed_map(run.config):
+        world = world_source.episode_world(run.config, row["randomness"], row["episode"])
     if world is None:
         world = generate_world(run.config.world.size, row["randomness"], rng(row["world_seed"]),
                                run.config.world)
@@ -130,7 +133,8 @@ def draw_condition(run: RunData, cond: dict[str, Any], rows: list[dict[str, Any]
     One axes in cell units (panels placed with imshow extents) draws several times
     faster than sixteen small axes, and these pictures are most of a report's work.
     """
-    h = w = run.config.world.size
+    h, w = world_source.grid_shape(run.config)  # a MovingAI map need not be square
+    labels = world_source.level_labels(run.config) or {}
     gap, head = 0.18 * w, 0.30 * h  # between panels; above each row (episode and panel titles)
     block = h + head
     width_cells, height_cells = 4 * w + 3 * gap, block * len(rows)
@@ -156,7 +160,8 @@ def draw_condition(run: RunData, cond: dict[str, Any], rows: list[dict[str, Any]
                         f"({(row['terminated'] or 'step cap').replace('-', ' ')})")
         if row.get("bumps"):
             outcome += f", {row['bumps']} bump{'s' if row['bumps'] != 1 else ''} into walls"
-        ax.text(-0.5, i * block + 0.1, f"randomness {row['randomness']:.2f}, estimate "
+        level = labels.get(float(row["randomness"])) or f"randomness {row['randomness']:.2f}"
+        ax.text(-0.5, i * block + 0.1, f"{level}, estimate "
                 f"{row['estimate'] + 1}, episode {row['episode']}: {outcome}", fontsize=9, weight="bold",
                 va="top", ha="left")
         panels = ((world.tiles, "true map"), (memory, "memory at the end"),
