@@ -228,3 +228,20 @@ def test_the_report_of_a_movingai_run_names_bucket_ranges_and_no_paper_values(te
     summary = json.loads((full / "summary.json").read_text())
     assert summary["levels"]["labels"] == {repr(float(v)): lab for v, lab in labels.items()}
     assert set(summary["conditions"]["memory+astar"]["by_randomness"]) == set(summary["levels"]["labels"])
+
+
+def test_a_run_folder_refuses_a_changed_scenario_file(tmp_path):
+    for name in ("tempt.map", "tempt.scen"):
+        (tmp_path / name).write_bytes((DATA / name).read_bytes())
+    cfg = tmp_path / "t.toml"
+    cfg.write_text('[world]\nsource = "movingai"\nmap = "tempt.map"\nscenarios = "tempt.scen"\n'
+                   "[protocol]\nestimates = 1\nepisodes_per_level = 1\n")
+    args = ["compare", "--config", str(cfg), "--world-models", "memory", "--planners", "astar", "--no-dqn",
+            "--out", str(tmp_path / "run"), "--no-report", "--workers", "1"]
+    assert cli(*args).returncode == 0
+    scen = tmp_path / "tempt.scen"
+    scen.write_text(scen.read_text() + "edited after the run\n")  # tolerated trailing text: same scenarios
+    res = cli(*args)
+    assert res.returncode == 2
+    lines = [line for line in res.stderr.splitlines() if line.startswith("Error:")]
+    assert len(lines) == 1 and "world.scenarios (tempt.scen)" in lines[0], res.stderr

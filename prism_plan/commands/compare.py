@@ -25,6 +25,7 @@ from prism_plan.harness import (
     policy_condition,
 )
 from prism_plan.interfaces import hook
+from prism_plan.maps import source as world_source
 from prism_plan.metrics import format_mean_sd
 from prism_plan.runs import (
     covered_seconds,
@@ -145,6 +146,7 @@ def command(world_models: str | None, planners: str | None, policies: str | None
     store = open_run(out, config)
     started = time.time()
     try:
+        world_source.check_run_files(store, config, out)  # a MovingAI map or .scen edited since: refused
         for c in conditions:
             store.add_condition(c.id, c.world_model, c.decision, c.kind, c.world_model_estimate)
         stale = check_provenance(store, conditions, config)
@@ -226,7 +228,6 @@ def command(world_models: str | None, planners: str | None, policies: str | None
 
 def _levels_text(config) -> str:
     """The protocol's levels x episodes, as the run plays them (a map's levels are bucket ranges)."""
-    from prism_plan.maps import source as world_source
 
     levels = config.protocol.randomness_levels
     if not world_source.is_fixed_map(config):
@@ -242,7 +243,6 @@ def _runnable(conditions, config, named: dict[str, list[str]]):
     one that is only there by default is skipped with a warning.
     """
     from prism_plan.capabilities import refusals, refused_conditions
-    from prism_plan.maps import source as world_source
 
     if world_source.is_fixed_map(config):
         world_source.load(config)  # a missing or broken map or scenario file: one line, before anything runs

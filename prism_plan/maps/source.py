@@ -32,6 +32,9 @@ How scenarios fill the protocol's grid of levels x episodes x estimates:
   world.scenario_cap_extra`` (defaults 4 and 20; ``optimal`` is the file's
   length), in place of ``navigation.max_steps``.
 
+A run folder records the SHA-256 of both files; ``compare`` refuses to add to it
+once either file has changed (:func:`check_run_files`).
+
 Units of work on large maps hold fewer episodes (at most ``4,000,000 / cells``
 of them, at least 1), so a unit's memory stays bounded; rows do not depend on it.
 """
@@ -257,3 +260,31 @@ def describe(config: Any) -> dict[str, Any] | None:
                levels=[{"value": f"{v:.2f}", "label": lv.label, "episodes": episode_count(config, v)}
                        for v, lv in sorted(src.levels.items())])
     return out
+
+
+def file_hashes(config: Any) -> dict[str, str]:
+    """SHA-256 of the map and scenario files a fixed-map run reads ({} on generated worlds)."""
+    import hashlib
+
+    if not is_fixed_map(config):
+        return {}
+    src = load(config)
+    return {role: hashlib.sha256(path.read_bytes()).hexdigest()
+            for role, path in (("map", src.map_path), ("scenarios", src.scen_path))}
+
+
+def check_run_files(store: Any, config: Any, out: Any) -> None:
+    """Record the map and scenario files' hashes in a run folder, or refuse when they changed since."""
+    current = file_hashes(config)
+    if not current:
+        return
+    stored = store.get_meta("world_files")
+    if stored is None:
+        store.set_meta("world_files", current)
+        return
+    changed = [role for role in current if stored.get(role) != current[role]]
+    if changed:
+        names = ", ".join(f"world.{role} ({Path(getattr(config.world, role) or load(config).map_path).name})"
+                          for role in changed)
+        raise WorldSourceError(f"{out} holds episodes of other contents of {names}: the file changed since; "
+                               "choose a new --out")
