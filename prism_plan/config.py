@@ -166,6 +166,8 @@ _RANGES: dict[tuple[str, str], tuple[float | None, float | None]] = {
     ("world", "path_slippery_prob"): (0.0, 1.0),
     ("world", "open_prob"): (0.0, 1.0),
     ("world", "open_slippery_prob"): (0.0, 1.0),
+    ("world", "scenario_cap_factor"): (1.0, None),
+    ("world", "scenario_cap_extra"): (0, None),
     ("sensors", "radius"): (0.0, None),
     ("sensors", "noise_sd"): (0.0, None),
     ("navigation", "max_steps"): (0, None),  # 0: auto (H x W), resolved by load_config
@@ -264,7 +266,10 @@ def load_config(profile: str = "paper", path: str | Path | None = None,
             data = tomllib.loads(path.read_text(encoding="utf-8"))
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
-        config = apply_overrides(config, data, str(path))
+        # [world] map and scenarios are read relative to the file
+        from prism_plan.maps.source import resolve_paths
+
+        config = apply_overrides(config, resolve_paths(data, path.parent), str(path))
     if overrides:
         config = apply_overrides(config, overrides)
     return resolve_step_cap(config)

@@ -145,6 +145,7 @@ HOOKS: dict[str, Any] = {
     "from_context": None,         # classmethod(ctx) -> plug-in
     "supports_size": None,        # classmethod(config, height, width) -> bool, read on the entry-point
                                   # class before it is built; False: refused on H x W grids (absent: any size)
+    "world_sources": None,        # ("generated", ...) the [world] sources it runs on (None: any source)
     # world models
     "stochastic": False,          # redraw on a backtrack (the paper's resampling)
     "overlay_source": "memory",   # "observation": only the current view is evidence
@@ -155,7 +156,7 @@ HOOKS: dict[str, Any] = {
     "seed": None,                 # (seed) at every episode start, on the shared instance
     "for_episode": None,          # (seed) -> a per-episode instance (world models too)
     "uses_belief": False,         # plan(..., belief=MapHypothesis) at every step
-    "connectivities": (4,),       # the grid connectivities the constructor accepts (4 and/or 8)
+    "connectivities": (4,),       # the grid connectivities it accepts (4 and/or 8; policies too)
     "warm_up": None,              # () compile or load kernels before any timed call
     # policies
     "world_model": "memory",      # the world model whose hypothesis the policy reads

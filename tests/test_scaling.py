@@ -59,7 +59,8 @@ def test_an_episode_with_the_auto_cap_stops_after_one_step_per_cell(size):
 
 
 #: run_unit rows (timings dropped) of memory+astar and centre-prior+dstar-lite, levels 0 and 1,
-#: episodes 0-5, computed with main's code before the step-cap change (PYTHONPATH=/work/main).
+#: episodes 0-5, computed with main's code before the step-cap change (PYTHONPATH=/work/main);
+#: ``path_length``, a column added later (its own tests check it), is left out.
 GOLDEN_10X10 = "36f00a254d5ac42f8c2bfb4f60ff46b040b5404aed9a02aab6715a95e8d5af50"
 
 
@@ -71,7 +72,7 @@ def test_the_papers_10x10_rows_are_byte_identical(overrides):
         for level in (0.0, 1.0):
             for r in run_unit(WorkUnit(planner_condition(*parts), 0, level, tuple(range(6))), config):
                 rows.append({k: v for k, v in sorted(r.items())
-                             if k not in ("plan_time_s", "model_time_s", "wall_time_s")})
+                             if k not in ("plan_time_s", "model_time_s", "wall_time_s", "path_length")})
     assert hashlib.sha256(json.dumps(rows, sort_keys=True).encode()).hexdigest() == GOLDEN_10X10
 
 
@@ -137,7 +138,8 @@ def test_compare_refuses_named_plugins_tied_to_10x10_in_one_line(tmp_path):
                                        str(tmp_path / "run")])
     assert result.exit_code == 2
     lines = [line for line in result.output.splitlines() if line.startswith("Error")]
-    assert len(lines) == 1 and "world model 'gan', policy 'dqn-memory' do not run on 16x16 grids" in lines[0]
+    assert len(lines) == 1
+    assert "world model 'gan' does not run on 16x16 grids" in lines[0] and "policy 'dqn-memory'" in lines[0]
     assert "Traceback" not in result.output and not (tmp_path / "run").exists()
 
 
