@@ -18,8 +18,9 @@ class UNetConfig:
     """Channels of the first U-Net level; each coarser level doubles them."""
     depth: int = 2
     """Number of 2x downsamplings (inputs are zero-padded to a multiple of 2**depth)."""
-    steps: int = 2000
-    """Optimiser steps per checkpoint, each on a freshly generated batch."""
+    steps: int = 5000
+    """Optimiser steps per checkpoint, each on a freshly generated batch (the shipped checkpoints:
+    5,000, about 4 CPU-minutes each; 2,000 steps left the goal head undertrained at high randomness)."""
     batch_size: int = 64
     """Worlds per batch (one exploration snapshot each)."""
     lr: float = 2e-3
