@@ -14,7 +14,7 @@ import pytest
 from prism_plan.reporting import episodes, write_report
 from prism_plan.reporting.checkpoints import shown_path
 from prism_plan.reporting.data import EXAMPLES_NAME, load_run
-from prism_plan.reporting.report import GENERATED_MARK, shown_command
+from prism_plan.reporting.report import GENERATED_MARK, shown_command, shown_config
 
 
 @pytest.fixture(scope="module")
@@ -111,6 +111,17 @@ def test_a_folder_without_its_database_gives_the_same_tables_and_pictures(run_di
 ], ids=["out-absolute", "config-absolute-and-out-equals", "out-relative"])
 def test_the_recorded_command_is_shown_without_machine_paths(command, shown):
     assert shown_command(command) == shown
+
+
+def test_absolute_paths_in_the_shown_configuration_are_made_relative(tmp_path):
+    run = tmp_path / "runs" / "a"
+    run.mkdir(parents=True)
+    text = (f'[world]\nmap = "{tmp_path}/maps/rooms.map"\nsource = "movingai"\n'
+            f'[unet]\ncheckpoint_dir = "{run}/ckpt"\n[gan]\ncheckpoint_dir = ""\n')
+    shown = shown_config(text, run)
+    assert str(tmp_path) not in shown
+    assert 'map = "../../maps/rooms.map"' in shown and 'checkpoint_dir = "ckpt"' in shown
+    assert 'source = "movingai"' in shown and 'checkpoint_dir = ""' in shown
 
 
 def test_paths_are_shown_relative_to_the_run_folder_or_the_package(tmp_path):

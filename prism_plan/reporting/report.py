@@ -13,6 +13,7 @@ or package-relative).
 
 from __future__ import annotations
 
+import re
 import shlex
 import time
 from pathlib import Path
@@ -72,6 +73,15 @@ def shown_command(command: str | None) -> str | None:
             part = f".../{Path(part).name}"
         shown.append(part)
     return " ".join(shlex.quote(p) for p in shown)
+
+
+_QUOTED_ABSOLUTE = re.compile(r'"(/[^"]*)"')
+
+
+def shown_config(text: str, run_dir: Path) -> str:
+    """config.toml as the page shows it: each quoted absolute path (a checkpoint folder, a
+    MovingAI map) written as :func:`~prism_plan.reporting.checkpoints.shown_path` shows it."""
+    return _QUOTED_ABSOLUTE.sub(lambda m: '"' + checkpoints.shown_path(m.group(1), run_dir) + '"', text)
 
 
 def _figures(run: RunData, out: Path) -> dict[str, Any]:
@@ -193,7 +203,7 @@ def context(run: RunData, out: Path) -> dict[str, Any]:
         "run_info": info, "environment": info.get("environment") or {},
         "wall_time": info.get("wall_time_s"),
         "started": _utc(info.get("started")), "finished": _utc(info.get("finished")),
-        "config_text": run.config_text, "log_name": LOG_NAME,
+        "config_text": shown_config(run.config_text, out), "log_name": LOG_NAME,
         "has_worldmodel_eval": run.worldmodel_eval is not None,
         "paper_names": paper.PAPER_NAMES,
     }
