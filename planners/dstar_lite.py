@@ -174,12 +174,20 @@ def _compute(goal, start, km, width, kind, cost, g, rhs, k1, k2, inopen, heap, m
     return heap
 
 
-@njit(cache=True, boundscheck=True)
+@njit(cache=True)
 def _sync(tiles, previous, table, cost, changed):
     """Diff ``tiles`` against the previous call's codes: write each changed cell's code and entry cost,
-    list its padded index in ``changed``; returns (count, ok).  ``ok`` False: a code outside -1..3."""
+    list its padded index in ``changed``; returns (count, ok).  ``ok`` False: a code outside -1..3.
+
+    The one full-map pass of a call, so it runs without per-access bounds checks: the sizes are
+    checked once here instead (every index below is inside them), and a size that does not fit
+    raises IndexError, which restarts the search like any other defect of the kept state.
+    """
     h, w = tiles.shape
     width = w + 2
+    if (previous.shape[0] != h * w or changed.shape[0] < h * w or cost.shape[0] != (h + 2) * width
+            or table.shape[0] != 5):
+        raise IndexError("D* Lite: kept arrays do not fit the map")
     count = 0
     for r in range(h):
         for c in range(w):

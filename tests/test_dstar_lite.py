@@ -151,3 +151,18 @@ def test_a_rebuild_after_many_changed_cells_plans_from_scratch() -> None:
         if got is not None:
             assert got.cost == pytest.approx(want.cost) and not got.info.get("recovered")
             assert got.info["rebuilt"] or step == 0
+
+
+def test_kept_arrays_that_do_not_fit_the_map_restart_the_search_instead_of_crashing() -> None:
+    """The full-map diff runs without per-access bounds checks; it checks the kept arrays' sizes
+    once, and a misfit restarts the search from scratch (recorded as ``recovered``)."""
+    from planners.astar import AStarPlanner
+
+    tiles = np.zeros((12, 12), dtype=np.int64)
+    tiles[3:9, 6] = 1
+    planner = registry.load("planner", "dstar-lite")().for_episode(0)
+    assert not planner.plan(tiles, (0, 0), (11, 11)).info.get("recovered")
+    planner._state["tiles"] = planner._state["tiles"][:-1]  # a defect of the kept state
+    tiles[5, 2] = 1
+    got = planner.plan(tiles, (0, 1), (11, 11))
+    assert got.info["recovered"] and got.cost == pytest.approx(AStarPlanner().plan(tiles, (0, 1), (11, 11)).cost)
