@@ -21,4 +21,7 @@ TARGETS: dict[str, tuple[str, ...]] = {
                        "tests/test_astar_shapes.py"),
     "prism_plan.navigation": ("tests/test_episode_rules.py", "tests/test_episode_failures.py", "tests/test_navigation_loop.py",
                               "tests/test_navigation.py", "tests/test_episode_plugins.py"),
+    "prism_plan.dynamics": ("tests/test_dynamics.py", "tests/test_connectivity_loop.py"),
+    "prism_plan.gridsize": ("tests/test_scaling.py",),
+    "prism_plan.capabilities": ("tests/test_world_source.py", "tests/test_scaling.py"),
 }
