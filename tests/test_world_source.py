@@ -223,6 +223,10 @@ def test_the_report_of_a_movingai_run_names_bucket_ranges_and_no_paper_values(te
     assert labels[0.0] == "bucket 0" and labels[1.0] == "buckets 5-6"  # 7 buckets over 5 levels: 1,1,2,1,2
     assert all(f"{v:.2f}: {lab}" in html for v, lab in labels.items())
     assert "Goal randomness 0.00" not in html and 'class="paper"' not in html
+    # no paper vocabulary either: method names, grey paper values, goal-randomness axes
+    for paper_word in ("Memory-only A*", "Grey: the paper", "across goal-randomness levels", "Δ steps, r =",
+                       "shown underneath in grey", "Dashed, hollow: the paper"):
+        assert paper_word not in html, paper_word
     import json
 
     summary = json.loads((full / "summary.json").read_text())

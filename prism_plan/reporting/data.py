@@ -69,6 +69,13 @@ class RunData:
     def overall(self, condition: str) -> dict[str, Any] | None:
         return self.summary.get(condition, {}).get("overall")
 
+    def label(self, condition: str) -> str:
+        """:func:`label` where this run plays the paper's worlds; elsewhere the condition id alone
+        (the paper's method names belong to its worlds)."""
+        from prism_plan.maps import source as world_source
+
+        return label(condition) if world_source.compares_to_paper(self.config) else condition
+
 
 def label(condition: str) -> str:
     """A reader's name for a condition: the paper's method name where it has one."""

@@ -28,7 +28,7 @@ from matplotlib.patches import Patch
 
 from prism_plan.harness import Condition, replay
 from prism_plan.maps import source as world_source
-from prism_plan.reporting.data import EXAMPLES_NAME, RunData, episode_path, label
+from prism_plan.reporting.data import EXAMPLES_NAME, RunData, episode_path
 from prism_plan.reporting.figures import DPI, save
 from prism_plan.runs import atomic_write_text
 from prism_plan.seeds import rng
@@ -201,7 +201,7 @@ def draw_condition(run: RunData, cond: dict[str, Any], rows: list[dict[str, Any]
             linestyle="none", zorder=5)
     fig.legend(handles=[Patch(facecolor=c, edgecolor="#777", label=n) for _, n, c in _TILES],
                loc="lower center", ncol=5, fontsize=8, frameon=False, bbox_to_anchor=(0.5, 0.0))
-    return {"label": label(cond["condition"]), "file": save(fig, out_dir, name, tight=False), "episodes": notes}
+    return {"label": run.label(cond["condition"]), "file": save(fig, out_dir, name, tight=False), "episodes": notes}
 
 
 def chosen(run: RunData) -> list[tuple[dict[str, Any], list[dict[str, Any]]]]:
@@ -244,6 +244,6 @@ def example_episodes(run: RunData, out_dir: Path) -> tuple[list[dict[str, Any]],
     if run.has_database:
         atomic_write_text(run.run_dir / EXAMPLES_NAME, json.dumps({"episodes": stored}, indent=1) + "\n")
     has_rows = {r["condition"] for r in run.rows} if run.has_database else set(run.summary)
-    skipped = [label(c["condition"]) for c in run.conditions
+    skipped = [run.label(c["condition"]) for c in run.conditions
                if c["condition"] not in drawn_ids and c["condition"] in has_rows]
     return figures, skipped

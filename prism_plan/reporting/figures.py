@@ -22,7 +22,7 @@ from matplotlib.lines import Line2D
 
 from prism_plan.maps import source as world_source
 from prism_plan.reporting import paper_values as paper
-from prism_plan.reporting.data import RunData, label
+from prism_plan.reporting.data import RunData
 
 DPI = 110
 FIG3_CONDITIONS = ("dqn-memory", "gan+astar")
@@ -123,7 +123,7 @@ def _level_panel(ax: Any, run: RunData, ids: list[str], col: dict[str, Any], met
                 es.append(m[metric]["sd"] or 0.0)
         if xs:
             ax.errorbar(xs, ys, yerr=clipped_errors(ys, es, lo, hi), marker="o", capsize=3, color=col[cond],
-                        label=text(label(cond)))
+                        label=text(run.label(cond)))
         pub = [(lv, v[metric]) for lv, v in sorted(paper.TABLE1.get(cond, {}).items())] if paper_world else []
         if pub:
             with_paper = True
@@ -225,7 +225,7 @@ def solve_curve_plot(run: RunData, out_dir: Path, name: str) -> str:
             continue
         mean, sd = np.asarray(curve["mean"]) * 100, np.asarray(curve["sd"]) * 100
         t = np.arange(len(mean))
-        ax.plot(t, mean, color=col[cond], label=text(label(cond)))
+        ax.plot(t, mean, color=col[cond], label=text(run.label(cond)))
         ax.fill_between(t, np.clip(mean - sd, 0, 100), np.clip(mean + sd, 0, 100), color=col[cond], alpha=0.2,
                         linewidth=0)
     ax.set_xlabel("step budget t")

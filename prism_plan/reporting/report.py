@@ -25,7 +25,7 @@ from prism_plan.maps import source as world_source
 from prism_plan.reporting import checkpoints, episodes, figures, protocol, tables
 from prism_plan.reporting import paper_values as paper
 from prism_plan.reporting.benchmark_log import LOG_NAME, write_benchmark_log
-from prism_plan.reporting.data import RunData, label, load_run
+from prism_plan.reporting.data import RunData, load_run
 from prism_plan.runs import atomic_write_text
 
 REPORT_NAME = "index.html"
@@ -88,20 +88,24 @@ def _figures(run: RunData, out: Path) -> dict[str, Any]:
     cap = world_source.largest_cap(run.config)
     sd = ("World model + planner conditions and learned policies have a panel each, on their own scale. "
           "Error bars: sample SD across the estimate-level values, stopped at the quantity's bounds")
+    paper_world = world_source.compares_to_paper(run.config)
+    levels = "goal-randomness levels" if not world_source.is_fixed_map(run.config) else "levels (scenario-bucket ranges)"
+    dashed = {"fig2": " Dashed lines with hollow markers: the paper's Table 1 values (shifted slightly right so both "
+                      "stay visible).", "fig4": " Dashed, hollow: the paper's Table 1.",
+              "fig6": " Dashed, hollow: the paper's Table 1."} if paper_world else {}
     if len(figures.figure_ids(run)) < len(run.ids):
         sd += (". With this many conditions the line plots show the A* pairings and the learned "
                "policies; every condition is in the tables and the heat map")
     return {
         "fig2": {"file": figures.level_plot(run, "steps_all", "all-episode steps", out, "fig2-steps.png"),
-                 "title": "Figure 2. All-episode steps across goal-randomness levels",
+                 "title": f"Figure 2. All-episode steps across {levels}",
                  "caption": f"Mean across estimates of each estimate's mean steps at that level; failed "
-                            f"episodes count the {cap}-step cap. {sd}. Dashed lines with hollow markers: "
-                            "the paper's Table 1 values (shifted slightly right so both stay visible)."},
+                            f"episodes count the {cap}-step cap. {sd}.{dashed.get('fig2', '')}"},
         "fig3": figures.difference_plot(run, out, "fig3-difference.png"),
         "fig4": {"file": figures.level_plot(run, "success_rate", "success rate (%)", out, "fig4-success.png"),
-                 "title": "Figure 4. Success rate across goal-randomness levels",
+                 "title": f"Figure 4. Success rate across {levels}",
                  "caption": f"Percentage of episodes reaching the goal within {cap} steps, mean across "
-                            f"estimates. {sd}. Dashed, hollow: the paper's Table 1."},
+                            f"estimates. {sd}.{dashed.get('fig4', '')}"},
         "fig5": {"file": figures.solve_curve_plot(run, out, "fig5-solve-curve.png"),
                  "title": "Figure 5. Cumulative solve rate",
                  "caption": "For each step budget t, the share of episodes solved in t or fewer steps, "
@@ -109,10 +113,10 @@ def _figures(run: RunData, out: Path) -> dict[str, Any]:
                             "the estimate-level curves and the shaded band ± their sample SD (within 0–100 %). The paper "
                             "publishes no numbers for this figure."},
         "fig6": {"file": figures.level_plot(run, "excess_path", "excess path (moves)", out, "fig6-excess.png"),
-                 "title": "Figure 6. Successful-episode excess path across goal-randomness levels",
+                 "title": f"Figure 6. Successful-episode excess path across {levels}",
                  "caption": "Executed moves beyond the breadth-first shortest path on the true map, over "
-                            f"successful episodes only (failures excluded). {sd}. Dashed, hollow: the "
-                            "paper's Table 1. Few successes (e.g. weak policies) make this an easy subset."},
+                            f"successful episodes only (failures excluded). {sd}.{dashed.get('fig6', '')} "
+                            "Few successes (e.g. weak policies) make this an easy subset."},
         "heatmap": figures.heatmap(run, out, "matrix-heatmap.png"),
         "reliability": figures.reliability_plot(run, out, "fig-reliability.png"),
     }
@@ -182,7 +186,7 @@ def context(run: RunData, out: Path) -> dict[str, Any]:
         "protocol": protocol.describe(run),
         "paper_protocol": (proto.estimates == 5 and proto.episodes_per_level == 200
                            and run.config.navigation.max_steps == 100),
-        "conditions": [{"id": c["condition"], "label": label(c["condition"]), "world_model": c["world_model"],
+        "conditions": [{"id": c["condition"], "label": run.label(c["condition"]), "world_model": c["world_model"],
                         "decision": c["decision"], "kind": c["kind"],
                         "fixed": c["world_model_estimate"], "in_paper": c["condition"] in paper.PAPER_NAMES}
                        for c in run.conditions],
@@ -192,9 +196,9 @@ def context(run: RunData, out: Path) -> dict[str, Any]:
         "table2": tables.table2(run),
         "comparisons": tables.comparisons(run) if world_source.compares_to_paper(run.config) else [],
         "paired": paired_rows(run), "paired_baseline": "centre-prior+astar",
-        "figs": figs, "fig3_paper": paper.FIGURE3, "fig3_missing": [label(c) for c in missing_fig3],
+        "figs": figs, "fig3_paper": paper.FIGURE3, "fig3_missing": [run.label(c) for c in missing_fig3],
         "matrix_world_models": wms, "matrix_planners": pls,
-        "policies": [label(c["condition"]) for c in run.conditions if c["kind"] == "policy"],
+        "policies": [run.label(c["condition"]) for c in run.conditions if c["kind"] == "policy"],
         "episode_figs": ep_figs, "episodes_skipped": ep_skipped,
         "training": checkpoints.curves(run, out),
         "made_from": checkpoints.made_from(run),
