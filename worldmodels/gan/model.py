@@ -77,6 +77,25 @@ NOISE_STREAM = "numpy-episode-rng-v1"
 _ONE_HOT = np.vstack([np.zeros((1, NUM_CHANNELS), np.float32), np.eye(NUM_CHANNELS, dtype=np.float32)[:4]])
 
 
+#: Bit weights of the five classes (class 0 highest) and, by the sum of a cell's set bits, its first class.
+_CLASS_BITS = np.array([16, 8, 4, 2, 1], dtype=np.uint8)[None, :, None]
+_FIRST_SET = np.array([0] + [4 - (v.bit_length() - 1) for v in range(1, 32)], dtype=np.int64)
+
+
+def class_argmax(probs: np.ndarray) -> np.ndarray:
+    """``probs.argmax(1)`` for (N, 5, M) arrays (the first maximal class), several times faster.
+
+    NumPy's argmax over a short middle axis loops over every cell; here the
+    maximum is one reduction and the first class equal to it one table lookup.
+    Falls back to argmax where a cell has no maximum equal to itself (NaN).
+    """
+    equal = probs == probs.max(1, keepdims=True)
+    code = (equal.view(np.uint8) * _CLASS_BITS).sum(1, dtype=np.uint8)
+    if not code.all():
+        return probs.argmax(1)
+    return _FIRST_SET[code]
+
+
 class _FastInputs:
     """The generator's input from tile codes by table lookup, with ``w1`` reordered to match.
 
@@ -97,11 +116,15 @@ class _FastInputs:
 
     def encode(self, known: np.ndarray, obs: np.ndarray, lidar: np.ndarray | None) -> torch.Tensor:
         """(N, d_in) float32 inputs for (N, H*W) memory-slot and observation-slot codes."""
-        n = known.shape[0]
-        parts = [_ONE_HOT[known + 1].reshape(n, -1), _ONE_HOT[obs + 1].reshape(n, -1)]
+        n, hw = known.shape
+        width = 2 * hw * NUM_CHANNELS + (2 * hw if self.lidar else 0)
+        x = np.empty((n, width), dtype=np.float32)
+        cells = x[:, :2 * hw * NUM_CHANNELS].reshape(n, 2, hw, NUM_CHANNELS)
+        np.take(_ONE_HOT, known + 1, axis=0, out=cells[:, 0])
+        np.take(_ONE_HOT, obs + 1, axis=0, out=cells[:, 1])
         if self.lidar:
-            parts.append(lidar.reshape(n, -1))
-        return torch.from_numpy(np.concatenate(parts, axis=1))
+            x[:, 2 * hw * NUM_CHANNELS:] = lidar.reshape(n, -1)
+        return torch.from_numpy(x)
 
 
 class GANWorldModel:
@@ -213,16 +236,24 @@ class GANWorldModel:
                                        .astype(np.float32))
             logits[rows, :, GOAL] = clamped[:, None, :]
         probs = torch.softmax(logits, dim=2).numpy()
-        # Known cells: the one-hot of what was observed (the overlay applies to probabilities too).
+        # Known cells: the one-hot of what was observed (the overlay applies to probabilities too),
+        # written in place (the same values as a masked select, without a new array per draw).
         mask = known != UNKNOWN
-        probs = np.where(mask[:, None, None, :], _ONE_HOT[known + 1].transpose(0, 2, 1)[:, None], probs)
+        onehot = _ONE_HOT[known[mask] + 1]                      # (known cells, 5)
+        cell_major = probs.transpose(0, 1, 3, 2)                # (N, draws, H*W, 5), a view
+        for d in range(draws):
+            cell_major[:, d][mask] = onehot
         first = probs[:, 0]
-        tiles = np.where(mask, known, decode_classes(first.argmax(1)))
-        shape = (self.size, self.size)
+        tiles = np.where(mask, known, decode_classes(class_argmax(first) if n >= 8 else first.argmax(1)))
+        size = self.size
         samples = self._samples(probs, known, mask) if cfg.belief_samples else None
-        return [MapHypothesis(tiles=tiles[i].reshape(shape), probs=first[i].reshape(NUM_CHANNELS, *shape),
-                              info={"model": self.name},
-                              samples=None if samples is None else samples[i].reshape(-1, *shape))
+        tiles = tiles.reshape(n, size, size)
+        first = first.reshape(n, NUM_CHANNELS, size, size)
+        if samples is not None:
+            samples = samples.reshape(n, -1, size, size)
+        info = {"model": self.name}
+        return [MapHypothesis(tiles=tiles[i], probs=first[i], info=dict(info),
+                              samples=None if samples is None else samples[i])
                 for i in range(n)]
 
     def _noise_buffer(self, rows: int) -> np.ndarray:
