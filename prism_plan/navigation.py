@@ -32,7 +32,7 @@ from prism_plan.memory import Memory, goal_cells, overlay, overlay_belief
 from prism_plan.paths import InvalidPathError, validate_path
 from prism_plan.sensing import SensorConfig, sense
 from prism_plan.settings import NavigationConfig
-from prism_plan.tiles import WALL, Cell, TraversalCosts
+from prism_plan.tiles import GOAL, UNKNOWN, WALL, Cell, TraversalCosts
 from prism_plan.watchdog import TimeLimitExceeded, time_limit
 from prism_plan.worlds import World
 
@@ -144,6 +144,8 @@ class Episode:
         self._memory_view: np.ndarray | None = None
         self.pos = world.start
         self.visits: list[Cell] = [self.pos]
+        self._visited: set[Cell] = {self.pos}
+        self._revisit = False  # the current cell was stood on before this step
         self.result = EpisodeResult(success=False, steps=0, path=[self.pos],
                                     shortest=bfs_distance(world.tiles, world.start, world.goal))
         self.stochastic = bool(hook(world_model, "stochastic", False))
@@ -151,6 +153,10 @@ class Episode:
         self.observation_only = hook(world_model, "overlay_source", "memory") == "observation"
         self.uses_belief = kind == "planner" and bool(hook(decision, "uses_belief", False))
         self.combined: np.ndarray | None = None
+        # The combined map's goal cells as (count, first cell in row-major order), set by the
+        # lockstep engine's batched overlay; None: found from the map (the sequential engine).
+        self._goal_summary: tuple[int, Cell | None] | None = None
+        self._goal_mask: np.ndarray | None = None
         self.done = self.result.steps >= navigation.max_steps
         if self.done:
             self._finish()
@@ -184,6 +190,7 @@ class Episode:
         t0 = time.perf_counter()
         self.hypothesis = hypothesis
         self.combined = overlay(hypothesis.tiles, self._evidence)
+        self._goal_summary = None
         self._goals = _goal_set(self.combined) if self.wants_resample() else None
         self.explorer.record(self.pos)
         self.result.model_time_s += time.perf_counter() - t0
@@ -196,7 +203,7 @@ class Episode:
         policy acts on the first draw.
         """
         return (self.stochastic and self.kind == "planner" and self.nav.backtrack_resamples > 0
-                and self.pos in self.visits[:-1])
+                and self._revisit)
 
     def offer(self, draw: MapHypothesis) -> bool:
         """One resample draw: adopted when its goal cells differ; returns whether to stop drawing."""
@@ -205,9 +212,17 @@ class Episode:
         adopted = _goal_set(alternative) != self._goals
         if adopted:
             self.combined, self.hypothesis = alternative, draw
+            self._goal_summary = None
             self.result.resamples_adopted += 1
         self.result.model_time_s += time.perf_counter() - t0
         return adopted
+
+    def _adopt(self, draw: MapHypothesis, combined: np.ndarray, goal_mask: np.ndarray,
+               summary: tuple[int, Cell | None]) -> None:
+        """The batched twin of an adopted :meth:`offer` (the goal mask and summary computed for it)."""
+        self.combined, self.hypothesis = combined, draw
+        self._goal_mask, self._goal_summary = goal_mask, summary
+        self.result.resamples_adopted += 1
 
     def _predict_one(self) -> MapHypothesis:
         try:
@@ -220,9 +235,13 @@ class Episode:
         combined = self.combined
         assert combined is not None, "interpret() comes before plan_and_move()"
         nxt: Cell | None = None
-        goals = goal_cells(combined)
-        if self.uses_belief or len(goals) == 1:
-            goal = goals[0] if len(goals) == 1 else None
+        summary = self._goal_summary
+        if summary is None:
+            goals = goal_cells(combined)
+            summary = (len(goals), goals[0] if goals else None)
+        count, first_goal = summary
+        if self.uses_belief or count == 1:
+            goal = first_goal if count == 1 else None
             nxt = self._planned_move(combined, goal)
             if nxt is not None and self.world.tiles[nxt] == WALL:
                 self.result.count(outcomes.Key.MOVE_INTO_WALL)
@@ -253,6 +272,8 @@ class Episode:
         self.result.steps += 1
         self.result.path.append(nxt)
         self.visits.append(nxt)
+        self._revisit = nxt in self._visited
+        self._visited.add(nxt)
         if nxt == self.world.goal:
             self.result.success = True
             self._finish()
@@ -305,6 +326,81 @@ class Episode:
             result.count(reason)
             return None
         return path.cells[1] if len(path.cells) > 1 else None
+
+
+def _stackable(arrays: Sequence[Any], like: np.ndarray | None = None) -> bool:
+    """Whether ``arrays`` are plain 2-D arrays of one dtype and shape (that of ``like`` if given)."""
+    first = arrays[0] if like is None else like
+    if type(first) is not np.ndarray or first.ndim != 2:
+        return False
+    return all(type(a) is np.ndarray and a.dtype == first.dtype and a.shape == first.shape for a in arrays)
+
+
+def _overlay_all(hypotheses: Sequence[Any], evidence: Sequence[np.ndarray]):
+    """:func:`~prism_plan.memory.overlay` for many maps in one operation, with their goal cells.
+
+    Returns (combined maps (B, H, W), goal masks (B, H, W), one ``(goal count, first goal
+    cell)`` per map), the same values as overlaying map by map; None when the maps are not
+    plain arrays of one shape and dtype (then the caller overlays one by one).
+    """
+    if not (_stackable(evidence) and _stackable(hypotheses, like=evidence[0])):
+        return None
+    known = np.stack(evidence)
+    combined = np.where(known != UNKNOWN, known, np.stack(hypotheses))
+    goals = combined == GOAL
+    flat = goals.reshape(len(goals), -1)
+    width = combined.shape[2]
+    summaries = [(n, divmod(f, width) if n else None)
+                 for n, f in zip(flat.sum(1).tolist(), flat.argmax(1).tolist())]
+    return combined, goals, summaries
+
+
+def _interpret_all(episodes: Sequence[Episode], hypotheses: Sequence[MapHypothesis]) -> None:
+    """:meth:`Episode.interpret` for every live episode, the overlay batched."""
+    t0 = time.perf_counter()
+    batched = _overlay_all([h.tiles for h in hypotheses], [e._evidence for e in episodes])
+    if batched is None:
+        for e, h in zip(episodes, hypotheses):
+            e.interpret(h)
+        return
+    combined, goals, summaries = batched
+    for i, (e, h) in enumerate(zip(episodes, hypotheses)):
+        e.hypothesis, e.combined = h, combined[i]
+        e._goal_mask, e._goal_summary = goals[i], summaries[i]
+        e.explorer.record(e.pos)
+    share = (time.perf_counter() - t0) / len(episodes)
+    for e in episodes:
+        e.result.model_time_s += share
+
+
+def _offer_all(episodes: Sequence[Episode], draws: Sequence[MapHypothesis]) -> list[Episode]:
+    """:meth:`Episode.offer` for every drawing episode, batched; returns those still drawing.
+
+    A draw is adopted when its goal cells differ from the current map's, i.e. when
+    the goal masks differ anywhere (the set comparison of :meth:`Episode.offer`).
+    """
+    t0 = time.perf_counter()
+    batched = None
+    if all(e._goal_mask is not None for e in episodes):
+        batched = _overlay_all([d.tiles for d in draws], [e._evidence for e in episodes])
+    if batched is None:
+        for e in episodes:
+            if e._goal_mask is not None:  # interpreted in a batch: the set offer() compares against
+                e._goals, e._goal_mask = _goal_set(e.combined), None
+        return [e for e, d in zip(episodes, draws) if not e.offer(d)]
+    combined, goals, summaries = batched
+    current = np.stack([e._goal_mask for e in episodes])
+    differ = (goals != current).reshape(len(goals), -1).any(1).tolist()
+    still = []
+    for i, (e, d) in enumerate(zip(episodes, draws)):
+        if differ[i]:
+            e._adopt(d, combined[i], goals[i], summaries[i])
+        else:
+            still.append(e)
+    share = (time.perf_counter() - t0) / len(episodes)
+    for e in episodes:
+        e.result.model_time_s += share
+    return still
 
 
 def _predict_all(world_model: Any, episodes: Sequence[Episode], views: Sequence[View],
@@ -379,8 +475,12 @@ def run_episodes(
     live = [e for e in episodes if not e.done]
     while live:
         views = [e.observe() for e in live]
-        for e, h in zip(live, _timed_predict(world_model, live, views, batch)):
-            e.interpret(h)
+        hypotheses = _timed_predict(world_model, live, views, batch)
+        if batch:
+            _interpret_all(live, hypotheses)
+        else:
+            for e, h in zip(live, hypotheses):
+                e.interpret(h)
         # Backtrack resampling, one batched draw per round for the episodes still drawing;
         # each episode draws from its own generator in the same order as alone.
         drawing = [e for e in live if e.wants_resample()]
@@ -388,7 +488,10 @@ def run_episodes(
             if not drawing:
                 break
             draws = _timed_predict(world_model, drawing, [e.view for e in drawing], batch)
-            drawing = [e for e, d in zip(drawing, draws) if not e.offer(d)]
+            if batch:
+                drawing = _offer_all(drawing, draws)
+            else:
+                drawing = [e for e, d in zip(drawing, draws) if not e.offer(d)]
         if kind == "policy":
             for e, action in zip(live, _act_all(decision, live, batch)):
                 e.apply_action(action)

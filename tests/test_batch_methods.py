@@ -184,3 +184,21 @@ def test_batch_methods_reject_mismatched_lengths():
     maps, views = _random_states(2, seed=1)
     with pytest.raises(ValueError, match="2 maps but 1"):
         policy.act_batch(maps, views[:1])
+
+
+@pytest.mark.parametrize("lead,cached", [(1e-6, False), (1.0, True)], ids=["near-tie", "clear"])
+def test_dqn_cache_keeps_only_actions_that_rounding_cannot_flip(lead, cached):
+    # A cached action from one batch would be served to every later episode of the process: if it
+    # were a near-tie, a row would depend on which batch-mates (or earlier units) met the state first.
+    policy = _shipped(DQNMemoryPolicy)
+    policy._cache_size = 100
+    with torch.no_grad():   # actions 0 and 1 lead by `lead`; 2 and 3 far behind
+        fc2 = policy.net.fc2
+        fc2.weight[1] = fc2.weight[0]
+        fc2.bias[1] = fc2.bias[0] + lead
+        fc2.weight[2:] = 0.0
+        fc2.bias[2:] = -100.0
+    maps, views = _random_states(8, seed=3)
+    assert policy.act_batch(maps, views) == [1] * 8
+    assert [policy.act(m, v) for m, v in zip(maps, views)] == [1] * 8
+    assert len(policy._cache) == (8 if cached else 0)

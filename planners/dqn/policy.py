@@ -10,6 +10,14 @@
 
 Estimate ``e`` (0-based) loads checkpoint ``e + 1``.  Actions are greedy
 (argmax Q) in fp32.
+
+A process-wide cache maps a state to its greedy action (a stuck agent revisits
+the same states).  It keeps only *clear* actions, whose best Q-value leads the
+runner-up by more than :data:`TIE_MARGIN` (relative): float rounding of a
+batched forward cannot flip those, so a cached action is the one any forward
+would pick, and a row never depends on which episodes (of this unit or an
+earlier one in the process) computed a state first.  Near-ties are recomputed
+in every batch that meets them.
 """
 
 from __future__ import annotations
@@ -25,6 +33,17 @@ from planners.dqn.checkpoints import DEFAULT_DIR, checkpoint_path, load_checkpoi
 from planners.dqn.network import QNetwork, encode_state, encode_states
 from prism_plan.files import checkpoint_provenance
 from prism_plan.interfaces import PluginContext, View
+
+#: A greedy action is cached only when its Q-value leads the runner-up by more than this, relative
+#: to max(1, max |Q|): batched and single forwards differ by far less (measured: see the README).
+TIE_MARGIN = 1e-4
+
+
+def clear_actions(q: torch.Tensor) -> list[bool]:
+    """For (B, 4) Q-values: whether each row's greedy action leads by more than :data:`TIE_MARGIN`."""
+    top = torch.topk(q, 2, dim=1).values
+    scale = q.abs().amax(dim=1).clamp(min=1.0)
+    return ((top[:, 0] - top[:, 1]) > TIE_MARGIN * scale).tolist()
 
 
 class DQNPolicy:
@@ -97,7 +116,22 @@ class DQNPolicy:
         tiles = np.asarray(self.state_tiles(hypothesis, view), dtype=np.int8)
         return tiles, tiles.tobytes() + bytes(int(x) for x in view.position)
 
-    def _remember(self, key: bytes, action: int) -> None:
+    def _keys(self, hypotheses: Sequence[np.ndarray], views: Sequence[View]) -> tuple[np.ndarray, list[bytes]]:
+        """(B, H, W) int8 states and their cache keys, as :meth:`_key` makes them one by one."""
+        states = [self.state_tiles(h, v) for h, v in zip(hypotheses, views)]
+        first = states[0]
+        if not all(type(a) is np.ndarray and a.shape == first.shape for a in states):
+            keyed = [self._key(h, v) for h, v in zip(hypotheses, views)]
+            return np.stack([t for t, _ in keyed]), [k for _, k in keyed]
+        tiles = np.stack(states).astype(np.int8, copy=False)
+        raw, size = tiles.tobytes(), first.size
+        return tiles, [raw[i * size:(i + 1) * size] + bytes(int(x) for x in v.position)
+                       for i, v in enumerate(views)]
+
+    def _remember(self, key: bytes, action: int, clear: bool) -> None:
+        """Cache ``action`` for ``key`` if it is clear (see :data:`TIE_MARGIN`)."""
+        if not clear:
+            return
         self._cache[key] = action
         if len(self._cache) > self._cache_size:
             self._cache.popitem(last=False)
@@ -107,8 +141,9 @@ class DQNPolicy:
         action = self._cache.get(key)
         if action is None:
             with torch.inference_mode():
-                action = int(self.net(encode_state(tiles, view.position)).argmax(dim=1)[0])
-            self._remember(key, action)
+                q = self.net(encode_state(tiles, view.position))
+            action = int(q.argmax(dim=1)[0])
+            self._remember(key, action, clear_actions(q)[0])
         return action
 
     def act_batch(self, hypotheses: Sequence[np.ndarray], views: Sequence[View]) -> list[int]:
@@ -119,22 +154,26 @@ class DQNPolicy:
         """
         if len(hypotheses) != len(views):
             raise ValueError(f"act_batch: {len(hypotheses)} maps but {len(views)} views")
-        keyed = [self._key(h, v) for h, v in zip(hypotheses, views)]
-        actions: list[int | None] = [self._cache.get(key) for _, key in keyed]
+        if not hypotheses:
+            return []
+        states, keys = self._keys(hypotheses, views)
+        cache = self._cache
+        actions: list[int | None] = [cache.get(key) for key in keys]
         todo: dict[bytes, int] = {}          # each distinct uncached state once, in first-seen order
-        for i, (_, key) in enumerate(keyed):
+        for i, key in enumerate(keys):
             if actions[i] is None and key not in todo:
                 todo[key] = i
         if todo:
             rows = list(todo.values())
-            tiles = torch.from_numpy(np.stack([keyed[i][0] for i in rows]))
+            tiles = torch.from_numpy(states[rows])
             positions = torch.tensor([views[i].position for i in rows], dtype=torch.int64)
             with torch.inference_mode():
-                best = self.net(encode_states(tiles, positions)).argmax(dim=1).tolist()
-            for key, action in zip(todo, best):
-                self._remember(key, action)
+                q = self.net(encode_states(tiles, positions))
+            best = q.argmax(dim=1).tolist()
+            for key, action, clear in zip(todo, best, clear_actions(q)):
+                self._remember(key, action, clear)
             found = dict(zip(todo, best))
-            actions = [found[key] if a is None else a for a, (_, key) in zip(actions, keyed)]
+            actions = [found[key] if a is None else a for a, key in zip(actions, keys)]
         return actions  # type: ignore[return-value]
 
 
