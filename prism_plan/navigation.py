@@ -29,7 +29,7 @@ from prism_plan import dynamics, outcomes
 from prism_plan.exploration import Explorer
 from prism_plan.interfaces import MapHypothesis, View, hook
 from prism_plan.memory import Memory, goal_cells, overlay, overlay_belief
-from prism_plan.paths import InvalidPathError, validate_path
+from prism_plan.paths import InvalidPathError, check_path
 from prism_plan.sensing import SensorConfig, sense
 from prism_plan.settings import NavigationConfig
 from prism_plan.tiles import GOAL, UNKNOWN, WALL, Cell, TraversalCosts
@@ -312,12 +312,12 @@ class Episode:
             reason = outcomes.Key.OVER_BUDGET
         if reason is None and answer is None:
             reason = outcomes.Key.NO_PATH
-        path = None
+        cells = None
         if reason is None:
             try:
                 # A belief planner chooses where it heads: any end cell is accepted.
                 end = goal if goal is not None and not self.uses_belief else None
-                path = validate_path(answer, tiles, pos, end, self.costs)
+                cells = check_path(answer, tiles, pos, end)
             except InvalidPathError:
                 reason = outcomes.Key.INVALID_PATH
         if reason is not None:
@@ -325,7 +325,7 @@ class Episode:
                 result.planner_failures += 1
             result.count(reason)
             return None
-        return path.cells[1] if len(path.cells) > 1 else None
+        return cells[1] if len(cells) > 1 else None
 
 
 def _stackable(arrays: Sequence[Any], like: np.ndarray | None = None) -> bool:

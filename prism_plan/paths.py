@@ -66,6 +66,17 @@ def validate_path(
     one move of the given ``connectivity`` (4, the paper's, or 8), a diagonal
     that cuts a wall's corner, a cell out of bounds, or a wall cell.
     """
+    cells = check_path(candidate, tiles, start, goal, connectivity)
+    return Path(cells=cells, cost=path_cost(tiles, cells, costs),
+                info=candidate.info if isinstance(candidate, Path) else {})
+
+
+def check_path(candidate: object, tiles: np.ndarray, start: Cell, goal: Cell | None,
+               connectivity: int = 4) -> list[Cell]:
+    """:func:`validate_path`'s checks alone: the path's cells, or :class:`InvalidPathError`.
+
+    The navigation loop needs only the cells (it takes the first move), not the cost.
+    """
     connectivity = check_connectivity(connectivity)
     raw = candidate.cells if isinstance(candidate, Path) else candidate
     if isinstance(raw, (str, bytes)) or not isinstance(raw, Sequence):
@@ -107,5 +118,4 @@ def validate_path(
                 if tiles[corner] == WALL:
                     raise InvalidPathError(f"step {i - 1}->{i} {cells[i - 1]}->{(r, c)} cuts the corner "
                                            f"of the wall {corner}")
-    return Path(cells=cells, cost=path_cost(tiles, cells, costs),
-                info=candidate.info if isinstance(candidate, Path) else {})
+    return cells

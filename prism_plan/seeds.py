@@ -10,6 +10,7 @@ evaluation use disjoint streams (different tags in the spawn key).
 from __future__ import annotations
 
 import zlib
+from functools import lru_cache
 
 import numpy as np
 
@@ -36,6 +37,7 @@ def derive_seed(base: int, *parts: str | float) -> int:
     return int(seq.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
 
 
+@lru_cache(maxsize=8192)  # a unit asks twice per episode: for its world and for its row
 def world_seed(base: int, randomness: float, episode: int) -> int:
     return derive_seed(base, WORLD, float(randomness), episode)
 
