@@ -3,8 +3,7 @@
 Oracles: the GAN's fast path against the plain inference written out with the
 reference encoding (``encode_input``) and clamp (``clamp_goal``) on the same
 numpy noise; batch entries against single calls; DQN batched actions against
-``act`` on many random states, where any disagreement must be a near-tie of
-Q-values.
+``act`` on many random states (equal: near-ties are settled by the single forward).
 """
 
 from __future__ import annotations
@@ -154,14 +153,8 @@ def test_dqn_act_batch_agrees_with_act(cls):
     batched = []
     for s in range(0, len(maps), 100):
         batched += policy.act_batch(maps[s:s + 100], views[s:s + 100])
-    differ = [i for i, (a, b) in enumerate(zip(single, batched)) if a != b]
-    print(f"{cls.__name__}: {len(differ)} of {len(maps)} actions differ")
-    # A disagreement can only be a near-tie (float rounding of the batched product).
-    for i in differ:
-        with torch.inference_mode():
-            q = policy.net(encode_state(policy.state_tiles(maps[i], views[i]), views[i].position))[0]
-        assert abs(float(q[single[i]] - q[batched[i]])) < 1e-4 * max(1.0, float(q.abs().max()))
-    assert len(differ) <= 3
+    # Near-ties of the batched forward are settled by the single forward: the actions are act()'s.
+    assert batched == single
 
 
 def test_dqn_act_batch_uses_and_fills_the_cache():
@@ -186,10 +179,12 @@ def test_batch_methods_reject_mismatched_lengths():
         policy.act_batch(maps, views[:1])
 
 
-@pytest.mark.parametrize("lead,cached", [(1e-6, False), (1.0, True)], ids=["near-tie", "clear"])
-def test_dqn_cache_keeps_only_actions_that_rounding_cannot_flip(lead, cached):
-    # A cached action from one batch would be served to every later episode of the process: if it
-    # were a near-tie, a row would depend on which batch-mates (or earlier units) met the state first.
+@pytest.mark.parametrize("lead,settled", [(1e-6, True), (1.0, False)], ids=["near-tie", "clear"])
+def test_dqn_near_ties_of_a_batch_are_settled_by_the_single_forward(lead, settled):
+    # A batched forward rounds differently from act()'s single one; between near-equal Q-values the
+    # argmax could flip, and a cached flip would be served to every later episode of the process (a row
+    # would depend on which batch-mates, or earlier units, met the state first).  Near-ties are decided
+    # by the single forward, so act_batch's actions and the cache hold act()'s answers.
     policy = _shipped(DQNMemoryPolicy)
     policy._cache_size = 100
     with torch.no_grad():   # actions 0 and 1 lead by `lead`; 2 and 3 far behind
@@ -198,7 +193,13 @@ def test_dqn_cache_keeps_only_actions_that_rounding_cannot_flip(lead, cached):
         fc2.bias[1] = fc2.bias[0] + lead
         fc2.weight[2:] = 0.0
         fc2.bias[2:] = -100.0
+    sizes = []
+    policy.net.register_forward_hook(lambda module, args, out: sizes.append(args[0].shape[0]))
     maps, views = _random_states(8, seed=3)
-    assert policy.act_batch(maps, views) == [1] * 8
-    assert [policy.act(m, v) for m, v in zip(maps, views)] == [1] * 8
-    assert len(policy._cache) == (8 if cached else 0)
+    actions = policy.act_batch(maps, views)
+    assert sizes == ([8] + [1] * 8 if settled else [8])
+    fresh = _shipped(DQNMemoryPolicy)
+    fresh.net.load_state_dict(policy.net.state_dict())
+    assert actions == [fresh.act(m, v) for m, v in zip(maps, views)]
+    assert len(policy._cache) == 8   # settled actions are cached: the next batch needs no forward
+    assert policy.act_batch(maps, views) == actions and len(sizes) == (9 if settled else 1)
