@@ -336,17 +336,20 @@ def _stackable(arrays: Sequence[Any], like: np.ndarray | None = None) -> bool:
     return all(type(a) is np.ndarray and a.dtype == first.dtype and a.shape == first.shape for a in arrays)
 
 
-def _overlay_all(hypotheses: Sequence[Any], evidence: Sequence[np.ndarray]):
+def _overlay_all(hypotheses: Sequence[Any], evidence: Sequence[np.ndarray], with_goals: bool = True):
     """:func:`~prism_plan.memory.overlay` for many maps in one operation, with their goal cells.
 
     Returns (combined maps (B, H, W), goal masks (B, H, W), one ``(goal count, first goal
     cell)`` per map), the same values as overlaying map by map; None when the maps are not
     plain arrays of one shape and dtype (then the caller overlays one by one).
+    ``with_goals=False`` (a policy's step: it reads no goal cells) leaves the last two None.
     """
     if not (_stackable(evidence) and _stackable(hypotheses, like=evidence[0])):
         return None
     known = np.stack(evidence)
     combined = np.where(known != UNKNOWN, known, np.stack(hypotheses))
+    if not with_goals:
+        return combined, None, None
     goals = combined == GOAL
     flat = goals.reshape(len(goals), -1)
     width = combined.shape[2]
@@ -358,7 +361,8 @@ def _overlay_all(hypotheses: Sequence[Any], evidence: Sequence[np.ndarray]):
 def _interpret_all(episodes: Sequence[Episode], hypotheses: Sequence[MapHypothesis]) -> None:
     """:meth:`Episode.interpret` for every live episode, the overlay batched."""
     t0 = time.perf_counter()
-    batched = _overlay_all([h.tiles for h in hypotheses], [e._evidence for e in episodes])
+    planning = episodes[0].kind == "planner"
+    batched = _overlay_all([h.tiles for h in hypotheses], [e._evidence for e in episodes], with_goals=planning)
     if batched is None:
         for e, h in zip(episodes, hypotheses):
             e.interpret(h)
@@ -366,7 +370,8 @@ def _interpret_all(episodes: Sequence[Episode], hypotheses: Sequence[MapHypothes
     combined, goals, summaries = batched
     for i, (e, h) in enumerate(zip(episodes, hypotheses)):
         e.hypothesis, e.combined = h, combined[i]
-        e._goal_mask, e._goal_summary = goals[i], summaries[i]
+        if planning:
+            e._goal_mask, e._goal_summary = goals[i], summaries[i]
         e.explorer.record(e.pos)
     share = (time.perf_counter() - t0) / len(episodes)
     for e in episodes:
