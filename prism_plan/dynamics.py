@@ -32,7 +32,7 @@ import numpy as np
 from prism_plan.tiles import ACTIONS, GOAL, WALL, Cell
 
 __all__ = ["NUM_ACTIONS", "PAPER_REWARDS", "Rewards", "RewardsLike", "StepOutcome",
-           "reward", "step", "truncated"]
+           "reward", "step", "step_batch", "truncated"]
 
 #: Size of the discrete action space.
 NUM_ACTIONS = len(ACTIONS)
@@ -92,6 +92,24 @@ def step(tiles: np.ndarray, pos: Cell, action: int) -> StepOutcome:
     bumped = not (0 <= nxt[0] < h and 0 <= nxt[1] < w) or int(tiles[nxt]) == WALL
     here = (r, c) if bumped else nxt
     return StepOutcome(next_pos=here, bumped=bumped, reached_goal=int(tiles[here]) == GOAL)
+
+
+_DELTAS = np.array(ACTIONS, dtype=np.int64)
+
+
+def step_batch(worlds: np.ndarray, index: np.ndarray, positions: np.ndarray,
+               actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`step` for many agents at once: agent ``i`` stands at ``positions[i]`` of world
+    ``worlds[index[i]]`` ((N, H, W) true worlds) and takes ``actions[i]`` (each 0..3, not checked
+    here: the caller checks).  Returns (next positions (B, 2), bumped (B,)), the values
+    :func:`step` gives one by one.
+    """
+    _, h, w = worlds.shape
+    nxt = positions + _DELTAS[actions]
+    inside = (nxt[:, 0] >= 0) & (nxt[:, 0] < h) & (nxt[:, 1] >= 0) & (nxt[:, 1] < w)
+    rows, cols = np.clip(nxt[:, 0], 0, h - 1), np.clip(nxt[:, 1], 0, w - 1)
+    bumped = ~inside | (worlds[index, rows, cols] == WALL)
+    return np.where(bumped[:, None], positions, nxt), bumped
 
 
 def reward(outcome: StepOutcome, rewards: RewardsLike = PAPER_REWARDS) -> float:

@@ -408,6 +408,22 @@ def _offer_all(episodes: Sequence[Episode], draws: Sequence[MapHypothesis]) -> l
     return still
 
 
+def _apply_all(episodes: Sequence[Episode], actions: Sequence[int], worlds: np.ndarray | None) -> None:
+    """:meth:`Episode.apply_action` for every live episode, the moves made by one
+    :func:`~prism_plan.dynamics.step_batch` on the stacked true worlds."""
+    if worlds is None or not all(type(a) is int and 0 <= a < dynamics.NUM_ACTIONS for a in actions):
+        for e, action in zip(episodes, actions):
+            e.apply_action(action)  # an action outside 0..3 raises here, as alone
+        return
+    index = np.array([e._index for e in episodes])
+    positions = np.array([e.pos for e in episodes], dtype=np.int64)
+    nxt, bumped = dynamics.step_batch(worlds, index, positions, np.array(actions))
+    for e, (r, c), bump in zip(episodes, nxt.tolist(), bumped.tolist()):
+        e.result.policy_steps += 1
+        e.result.bumps += bump  # a bump: the agent stays, the step counts
+        e._move((r, c))
+
+
 def _predict_all(world_model: Any, episodes: Sequence[Episode], views: Sequence[View],
                  batch: bool) -> list[MapHypothesis]:
     """One world-model answer per live episode: one batched call where possible."""
@@ -478,6 +494,11 @@ def run_episodes(
     episodes = [Episode(w, world_model, decision, s, kind=kind, navigation=nav, sensors=sensor_cfg, costs=costs)
                 for w, s in zip(worlds, seeds)]
     live = [e for e in episodes if not e.done]
+    worlds_stacked = None
+    if batch and kind == "policy" and _stackable([w.tiles for w in worlds]):
+        worlds_stacked = np.stack([w.tiles for w in worlds])
+        for i, e in enumerate(episodes):
+            e._index = i
     while live:
         views = [e.observe() for e in live]
         hypotheses = _timed_predict(world_model, live, views, batch)
@@ -498,8 +519,12 @@ def run_episodes(
             else:
                 drawing = [e for e, d in zip(drawing, draws) if not e.offer(d)]
         if kind == "policy":
-            for e, action in zip(live, _act_all(decision, live, batch)):
-                e.apply_action(action)
+            actions = _act_all(decision, live, batch)
+            if batch:
+                _apply_all(live, actions, worlds_stacked)
+            else:
+                for e, action in zip(live, actions):
+                    e.apply_action(action)
         else:
             for e in live:
                 e.plan_and_move()

@@ -51,6 +51,20 @@ def test_numpy_integer_actions_are_accepted():
     assert dynamics.step(_tiles(), (2, 2), np.int64(2)).next_pos == (2, 3)
 
 
+def test_step_batch_equals_step_one_by_one():
+    rng = np.random.default_rng(4)
+    worlds = np.stack([generate_world(6, float(r), np.random.default_rng(i)).tiles
+                       for i, r in enumerate(rng.random(5))])
+    index = rng.integers(0, 5, 400)
+    positions = rng.integers(0, 6, (400, 2))
+    actions = rng.integers(0, 4, 400)
+    nxt, bumped = dynamics.step_batch(worlds, index, positions, actions)
+    one = [dynamics.step(worlds[i], tuple(p), a) for i, p, a in zip(index, positions, actions)]
+    assert [tuple(p) for p in nxt.tolist()] == [o.next_pos for o in one]
+    assert bumped.tolist() == [o.bumped for o in one]
+    assert 0 < sum(bumped.tolist()) < 400   # both kinds of move occur
+
+
 @pytest.mark.parametrize(("bumped", "goal", "expected"),
                          [(False, False, -0.1), (True, False, -0.5), (False, True, 10.0)],
                          ids=["step", "bump", "goal"])

@@ -9,7 +9,7 @@ import pytest
 
 from planners.astar import AStarPlanner
 from prism_plan.config import load_config
-from prism_plan.harness import Condition, UnitFailure, WorkUnit, build, planner_condition, run_unit
+from prism_plan.harness import Condition, UnitFailure, WorkUnit, build, planner_condition, policy_condition, run_unit
 from prism_plan.interfaces import MapHypothesis
 from prism_plan.navigation import PluginFailure, run_episode, run_episodes
 from prism_plan.settings import NavigationConfig
@@ -32,6 +32,13 @@ def _rows(engine: str, condition: Condition, level: float = 1.0, episodes=tuple(
                          ids=lambda c: c.id)
 def test_engines_give_identical_rows_without_float_models(condition):
     assert _rows("lockstep", condition) == _rows("sequential", condition)
+
+
+def test_engines_give_identical_rows_for_a_dqn_on_memory():
+    # The DQN is a float model, but act_batch settles its near-ties with act()'s single forward,
+    # so on the exact memory world model (and the batched moves) the rows are the sequential ones.
+    condition = policy_condition("dqn-memory")
+    assert _rows("lockstep", condition, episodes=range(40)) == _rows("sequential", condition, episodes=range(40))
 
 
 class CountingModel:
