@@ -4,7 +4,8 @@ Both sides run :func:`prism_plan.harness.run_unit` on the same cases (the
 paper protocol's worlds and agent seeds, chunks of ``chunk_size`` episodes)
 with the same built plug-ins; only ``[harness] engine`` differs.  Both sides
 are timed alternately, unit by unit, so machine load falls on both alike; the
-ratio is sequential seconds over lockstep seconds.  It also counts the
+ratio is sequential seconds over lockstep seconds, in wall time and in the
+process's CPU time (on a shared machine the CPU ratio is the steadier one).  It also counts the
 episodes whose rows differ between the engines (float models may round
 differently in batched products).
 
@@ -49,20 +50,24 @@ def measure(conditions=DEFAULT, episodes_per_level: int = 200, estimate: int = 0
     for cid in conditions:
         condition = _condition(cid)
         seconds = {"sequential": 0.0, "lockstep": 0.0}
+        cpu = {"sequential": 0.0, "lockstep": 0.0}
         rows = {"sequential": [], "lockstep": []}
         for level in base.protocol.randomness_levels:
             for start in range(0, episodes_per_level, base.protocol.chunk_size):
                 unit = WorkUnit(condition, estimate, float(level),
                                 tuple(range(start, min(start + base.protocol.chunk_size, episodes_per_level))))
                 for engine in ("sequential", "lockstep"):  # alternate: load hits both alike
-                    t0 = time.perf_counter()
+                    t0, c0 = time.perf_counter(), time.process_time()
                     got = run_unit(unit, configs[engine])
                     seconds[engine] += time.perf_counter() - t0
+                    cpu[engine] += time.process_time() - c0
                     rows[engine] += [{k: v for k, v in r.items() if k not in TIMING} for r in got]
         differ = sum(a != b for a, b in zip(rows["sequential"], rows["lockstep"]))
         n = len(rows["lockstep"])
         out.append({"condition": cid, "episodes": n, "sequential_s": seconds["sequential"],
                     "lockstep_s": seconds["lockstep"], "ratio": seconds["sequential"] / seconds["lockstep"],
+                    "sequential_cpu_s": cpu["sequential"], "lockstep_cpu_s": cpu["lockstep"],
+                    "cpu_ratio": cpu["sequential"] / cpu["lockstep"],
                     "episodes_differing": differ,
                     "success_sequential": sum(r["success"] for r in rows["sequential"]) / n,
                     "success_lockstep": sum(r["success"] for r in rows["lockstep"]) / n,
@@ -72,10 +77,12 @@ def measure(conditions=DEFAULT, episodes_per_level: int = 200, estimate: int = 0
 
 
 def _print(results: list[dict]) -> None:
-    print(f"{'condition':<18} {'episodes':>8} {'sequential s':>13} {'lockstep s':>11} {'ratio':>7} {'differ':>7}")
+    print(f"{'condition':<18} {'episodes':>8} {'sequential s':>13} {'lockstep s':>11} {'ratio':>7} "
+          f"{'seq. CPU s':>11} {'lock. CPU s':>12} {'CPU ratio':>10} {'differ':>7}")
     for r in results:
         print(f"{r['condition']:<18} {r['episodes']:>8} {r['sequential_s']:>13.2f} {r['lockstep_s']:>11.2f} "
-              f"{r['ratio']:>6.1f}x {r['episodes_differing']:>7}")
+              f"{r['ratio']:>6.1f}x {r['sequential_cpu_s']:>11.2f} {r['lockstep_cpu_s']:>12.2f} "
+              f"{r['cpu_ratio']:>9.1f}x {r['episodes_differing']:>7}")
 
 
 @pytest.mark.benchmark
