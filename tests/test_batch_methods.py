@@ -13,7 +13,6 @@ import pytest
 import torch
 
 from planners.dqn.checkpoints import DEFAULT_DIR, checkpoint_path, load_checkpoint
-from planners.dqn.network import encode_state
 from planners.dqn.policy import DQNGANPolicy, DQNMemoryPolicy, DQNNoMemoryPolicy
 from prism_plan.encoding import encode_input
 from prism_plan.interfaces import View

@@ -9,7 +9,15 @@ import pytest
 
 from planners.astar import AStarPlanner
 from prism_plan.config import load_config
-from prism_plan.harness import Condition, UnitFailure, WorkUnit, build, planner_condition, policy_condition, run_unit
+from prism_plan.harness import (
+    Condition,
+    UnitFailure,
+    WorkUnit,
+    build,
+    planner_condition,
+    policy_condition,
+    run_unit,
+)
 from prism_plan.interfaces import MapHypothesis
 from prism_plan.navigation import PluginFailure, run_episode, run_episodes
 from prism_plan.settings import NavigationConfig
