@@ -25,14 +25,14 @@ from typing import Any
 
 import numpy as np
 
-from prism_plan import dynamics, outcomes
+from prism_plan import dynamics, lockstep, outcomes
 from prism_plan.exploration import Explorer
 from prism_plan.interfaces import MapHypothesis, View, hook
 from prism_plan.memory import Memory, goal_cells, overlay, overlay_belief
 from prism_plan.paths import InvalidPathError, check_path
 from prism_plan.sensing import SensorConfig, sense
 from prism_plan.settings import NavigationConfig
-from prism_plan.tiles import GOAL, UNKNOWN, WALL, Cell, TraversalCosts
+from prism_plan.tiles import WALL, Cell, TraversalCosts
 from prism_plan.watchdog import TimeLimitExceeded, time_limit
 from prism_plan.worlds import World
 
@@ -328,102 +328,6 @@ class Episode:
         return cells[1] if len(cells) > 1 else None
 
 
-def _stackable(arrays: Sequence[Any], like: np.ndarray | None = None) -> bool:
-    """Whether ``arrays`` are plain 2-D arrays of one dtype and shape (that of ``like`` if given)."""
-    first = arrays[0] if like is None else like
-    if type(first) is not np.ndarray or first.ndim != 2:
-        return False
-    return all(type(a) is np.ndarray and a.dtype == first.dtype and a.shape == first.shape for a in arrays)
-
-
-def _overlay_all(hypotheses: Sequence[Any], evidence: Sequence[np.ndarray], with_goals: bool = True):
-    """:func:`~prism_plan.memory.overlay` for many maps in one operation, with their goal cells.
-
-    Returns (combined maps (B, H, W), goal masks (B, H, W), one ``(goal count, first goal
-    cell)`` per map), the same values as overlaying map by map; None when the maps are not
-    plain arrays of one shape and dtype (then the caller overlays one by one).
-    ``with_goals=False`` (a policy's step: it reads no goal cells) leaves the last two None.
-    """
-    if not (_stackable(evidence) and _stackable(hypotheses, like=evidence[0])):
-        return None
-    known = np.stack(evidence)
-    combined = np.where(known != UNKNOWN, known, np.stack(hypotheses))
-    if not with_goals:
-        return combined, None, None
-    goals = combined == GOAL
-    flat = goals.reshape(len(goals), -1)
-    width = combined.shape[2]
-    summaries = [(n, divmod(f, width) if n else None)
-                 for n, f in zip(flat.sum(1).tolist(), flat.argmax(1).tolist())]
-    return combined, goals, summaries
-
-
-def _interpret_all(episodes: Sequence[Episode], hypotheses: Sequence[MapHypothesis]) -> None:
-    """:meth:`Episode.interpret` for every live episode, the overlay batched."""
-    t0 = time.perf_counter()
-    planning = episodes[0].kind == "planner"
-    batched = _overlay_all([h.tiles for h in hypotheses], [e._evidence for e in episodes], with_goals=planning)
-    if batched is None:
-        for e, h in zip(episodes, hypotheses):
-            e.interpret(h)
-        return
-    combined, goals, summaries = batched
-    for i, (e, h) in enumerate(zip(episodes, hypotheses)):
-        e.hypothesis, e.combined = h, combined[i]
-        if planning:
-            e._goal_mask, e._goal_summary = goals[i], summaries[i]
-        e.explorer.record(e.pos)
-    share = (time.perf_counter() - t0) / len(episodes)
-    for e in episodes:
-        e.result.model_time_s += share
-
-
-def _offer_all(episodes: Sequence[Episode], draws: Sequence[MapHypothesis]) -> list[Episode]:
-    """:meth:`Episode.offer` for every drawing episode, batched; returns those still drawing.
-
-    A draw is adopted when its goal cells differ from the current map's, i.e. when
-    the goal masks differ anywhere (the set comparison of :meth:`Episode.offer`).
-    """
-    t0 = time.perf_counter()
-    batched = None
-    if all(e._goal_mask is not None for e in episodes):
-        batched = _overlay_all([d.tiles for d in draws], [e._evidence for e in episodes])
-    if batched is None:
-        for e in episodes:
-            if e._goal_mask is not None:  # interpreted in a batch: the set offer() compares against
-                e._goals, e._goal_mask = _goal_set(e.combined), None
-        return [e for e, d in zip(episodes, draws) if not e.offer(d)]
-    combined, goals, summaries = batched
-    current = np.stack([e._goal_mask for e in episodes])
-    differ = (goals != current).reshape(len(goals), -1).any(1).tolist()
-    still = []
-    for i, (e, d) in enumerate(zip(episodes, draws)):
-        if differ[i]:
-            e._adopt(d, combined[i], goals[i], summaries[i])
-        else:
-            still.append(e)
-    share = (time.perf_counter() - t0) / len(episodes)
-    for e in episodes:
-        e.result.model_time_s += share
-    return still
-
-
-def _apply_all(episodes: Sequence[Episode], actions: Sequence[int], worlds: np.ndarray | None) -> None:
-    """:meth:`Episode.apply_action` for every live episode, the moves made by one
-    :func:`~prism_plan.dynamics.step_batch` on the stacked true worlds."""
-    if worlds is None or not all(type(a) is int and 0 <= a < dynamics.NUM_ACTIONS for a in actions):
-        for e, action in zip(episodes, actions):
-            e.apply_action(action)  # an action outside 0..3 raises here, as alone
-        return
-    index = np.array([e._index for e in episodes])
-    positions = np.array([e.pos for e in episodes], dtype=np.int64)
-    nxt, bumped = dynamics.step_batch(worlds, index, positions, np.array(actions))
-    for e, (r, c), bump in zip(episodes, nxt.tolist(), bumped.tolist()):
-        e.result.policy_steps += 1
-        e.result.bumps += bump  # a bump: the agent stays, the step counts
-        e._move((r, c))
-
-
 def _predict_all(world_model: Any, episodes: Sequence[Episode], views: Sequence[View],
                  batch: bool) -> list[MapHypothesis]:
     """One world-model answer per live episode: one batched call where possible."""
@@ -495,7 +399,7 @@ def run_episodes(
                 for w, s in zip(worlds, seeds)]
     live = [e for e in episodes if not e.done]
     worlds_stacked = None
-    if batch and kind == "policy" and _stackable([w.tiles for w in worlds]):
+    if batch and kind == "policy" and lockstep.stackable([w.tiles for w in worlds]):
         worlds_stacked = np.stack([w.tiles for w in worlds])
         for i, e in enumerate(episodes):
             e._index = i
@@ -503,7 +407,7 @@ def run_episodes(
         views = [e.observe() for e in live]
         hypotheses = _timed_predict(world_model, live, views, batch)
         if batch:
-            _interpret_all(live, hypotheses)
+            lockstep.interpret_all(live, hypotheses)
         else:
             for e, h in zip(live, hypotheses):
                 e.interpret(h)
@@ -515,13 +419,13 @@ def run_episodes(
                 break
             draws = _timed_predict(world_model, drawing, [e.view for e in drawing], batch)
             if batch:
-                drawing = _offer_all(drawing, draws)
+                drawing = lockstep.offer_all(drawing, draws)
             else:
                 drawing = [e for e, d in zip(drawing, draws) if not e.offer(d)]
         if kind == "policy":
             actions = _act_all(decision, live, batch)
             if batch:
-                _apply_all(live, actions, worlds_stacked)
+                lockstep.apply_all(live, actions, worlds_stacked)
             else:
                 for e, action in zip(live, actions):
                     e.apply_action(action)

@@ -1,0 +1,51 @@
+"""The lockstep engine's batched steps against the single-episode functions they replace."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from prism_plan.lockstep import overlay_all
+from prism_plan.memory import goal_cells, overlay
+from prism_plan.tiles import GOAL, UNKNOWN
+
+
+def _maps(n: int, seed: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    rng = np.random.default_rng(seed)
+    hypotheses = [rng.choice([0, 1, 2, GOAL], size=(7, 9), p=[0.6, 0.3, 0.07, 0.03]) for _ in range(n)]
+    evidence = [np.where(rng.random((7, 9)) < rng.random(), rng.integers(0, 4, (7, 9)), UNKNOWN)
+                for _ in range(n)]
+    return hypotheses, evidence
+
+
+def test_batched_overlay_and_goal_cells_equal_the_single_functions():
+    hypotheses, evidence = _maps(300, seed=2)
+    combined, goals, summaries = overlay_all(hypotheses, evidence)
+    counts = set()
+    for i, (h, e) in enumerate(zip(hypotheses, evidence)):
+        one = overlay(h, e)
+        assert combined[i].dtype == one.dtype and np.array_equal(combined[i], one)
+        cells = goal_cells(one)
+        assert np.array_equal(goals[i], one == GOAL)
+        assert summaries[i] == (len(cells), cells[0] if cells else None)
+        counts.add(min(len(cells), 2))
+    assert counts == {0, 1, 2}   # no goal, one goal and several goals all occur
+
+
+@pytest.mark.parametrize("spoil", ["dtype", "shape", "list"])
+def test_maps_that_do_not_stack_are_left_to_the_single_functions(spoil):
+    hypotheses, evidence = _maps(4, seed=3)
+    if spoil == "dtype":
+        hypotheses[2] = hypotheses[2].astype(np.int32)
+    elif spoil == "shape":
+        evidence[1] = evidence[1][:, :8]
+    else:
+        hypotheses[0] = hypotheses[0].tolist()
+    assert overlay_all(hypotheses, evidence) is None
+
+
+def test_a_policy_step_skips_the_goal_cells():
+    hypotheses, evidence = _maps(5, seed=4)
+    combined, goals, summaries = overlay_all(hypotheses, evidence, with_goals=False)
+    assert goals is None and summaries is None
+    assert all(np.array_equal(c, overlay(h, e)) for c, h, e in zip(combined, hypotheses, evidence))
