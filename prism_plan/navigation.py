@@ -190,7 +190,7 @@ class Episode:
         t0 = time.perf_counter()
         self.hypothesis = hypothesis
         self.combined = overlay(hypothesis.tiles, self._evidence)
-        self._goal_summary = None
+        self._goal_summary = self._goal_mask = None  # the batched overlay's, of an earlier step
         self._goals = _goal_set(self.combined) if self.wants_resample() else None
         self.explorer.record(self.pos)
         self.result.model_time_s += time.perf_counter() - t0

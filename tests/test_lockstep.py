@@ -49,3 +49,40 @@ def test_a_policy_step_skips_the_goal_cells():
     combined, goals, summaries = overlay_all(hypotheses, evidence, with_goals=False)
     assert goals is None and summaries is None
     assert all(np.array_equal(c, overlay(h, e)) for c, h, e in zip(combined, hypotheses, evidence))
+
+
+class SwitchingModel:
+    """A stochastic model whose batched answers stack on some calls and not on others (the dtype
+    changes every third call); the values are those of ``predict``."""
+
+    name = "switching"
+    stochastic = True
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def predict(self, view, rng):
+        from prism_plan.interfaces import MapHypothesis
+
+        guess = rng.choice([0, 1, GOAL], size=view.memory.shape, p=[0.85, 0.145, 0.005])
+        return MapHypothesis(tiles=np.where(view.memory == UNKNOWN, guess, view.memory))
+
+    def predict_batch(self, views, rngs):
+        from prism_plan.interfaces import MapHypothesis
+
+        self.calls += 1
+        dtype = np.int32 if self.calls % 3 == 0 else np.int64
+        return [MapHypothesis(tiles=self.predict(v, r).tiles.astype(dtype)) for v, r in zip(views, rngs)]
+
+
+def test_lockstep_equals_sequential_when_batching_falls_back_between_steps(worlds):
+    from planners.astar import AStarPlanner
+    from prism_plan.navigation import run_episode, run_episodes
+
+    # (Before the fix, a step overlaid one by one kept the goal masks of an earlier batched step, and a
+    # batched resample offer compared against those: 3 of these 60 episodes went another way.)
+    batch = worlds[-60:]
+    together = run_episodes(batch, SwitchingModel(), AStarPlanner(), list(range(60)))
+    alone = [run_episode(w, SwitchingModel(), AStarPlanner(), i) for i, w in enumerate(batch)]
+    assert [(r.path, r.resamples_adopted) for r in together] == [(r.path, r.resamples_adopted) for r in alone]
+    assert sum(r.resamples_adopted for r in alone) > 0
