@@ -157,6 +157,7 @@ class Episode:
         # lockstep engine's batched overlay; None: found from the map (the sequential engine).
         self._goal_summary: tuple[int, Cell | None] | None = None
         self._goal_mask: np.ndarray | None = None
+        self._index = 0  # the episode's row in the lockstep engine's stack of true worlds
         self.done = self.result.steps >= navigation.max_steps
         if self.done:
             self._finish()
