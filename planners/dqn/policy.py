@@ -127,8 +127,11 @@ class DQNPolicy:
             return np.stack([t for t, _ in keyed]), [k for _, k in keyed]
         tiles = np.stack(states).astype(np.int8, copy=False)
         raw, size = tiles.tobytes(), first.size
-        return tiles, [raw[i * size:(i + 1) * size] + bytes(int(x) for x in v.position)
-                       for i, v in enumerate(views)]
+        positions = np.array([v.position for v in views], dtype=np.int64)
+        if positions.shape != (len(views), 2) or positions.min() < 0 or positions.max() > 255:
+            return tiles, [self._key(h, v)[1] for h, v in zip(hypotheses, views)]
+        places = positions.astype(np.uint8).tobytes()  # bytes(int(x) for x in position), all at once
+        return tiles, [raw[i * size:(i + 1) * size] + places[2 * i:2 * i + 2] for i in range(len(views))]
 
     def _remember(self, key: bytes, action: int) -> None:
         self._cache[key] = action
