@@ -7,7 +7,8 @@ gives the same values: the overlay of the hypothesis on the evidence and the
 goal cells (:meth:`Episode.interpret`), the adoption of backtrack resamples
 (:meth:`Episode.offer`) and a policy's moves (:meth:`Episode.apply_action`, by
 :func:`prism_plan.dynamics.step_batch`).  Maps that are not plain arrays of one
-shape and dtype fall back to the single-episode methods.
+shape and dtype, or larger than :data:`BATCH_CELLS`, fall back to the single-episode
+methods.
 """
 
 from __future__ import annotations
@@ -26,13 +27,18 @@ from prism_plan.tiles import GOAL, UNKNOWN
 if TYPE_CHECKING:
     from prism_plan.navigation import Episode
 
-__all__ = ["apply_all", "interpret_all", "offer_all", "overlay_all", "stackable"]
+__all__ = ["BATCH_CELLS", "apply_all", "interpret_all", "offer_all", "overlay_all", "stackable"]
+
+#: Maps of more cells than this are overlaid one by one: stacking a unit's 512x512 maps would
+#: allocate gigabytes a step for no gain (the per-episode work is large there anyway).
+BATCH_CELLS = 64 * 64
 
 
 def stackable(arrays: Sequence[Any], like: np.ndarray | None = None) -> bool:
-    """Whether ``arrays`` are plain 2-D arrays of one dtype and shape (that of ``like`` if given)."""
+    """Whether ``arrays`` are plain 2-D arrays of one dtype and shape (that of ``like`` if given),
+    of at most :data:`BATCH_CELLS` cells."""
     first = arrays[0] if like is None else like
-    if type(first) is not np.ndarray or first.ndim != 2:
+    if type(first) is not np.ndarray or first.ndim != 2 or first.size > BATCH_CELLS:
         return False
     return all(type(a) is np.ndarray and a.dtype == first.dtype and a.shape == first.shape for a in arrays)
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 import random
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -28,16 +28,21 @@ import numpy as np
 from prism_plan import dynamics, lockstep, outcomes
 from prism_plan.exploration import Explorer
 from prism_plan.interfaces import MapHypothesis, View, hook
+from prism_plan.maps.connectivity import bfs_moves
 from prism_plan.memory import Memory, goal_cells, overlay, overlay_belief
 from prism_plan.paths import InvalidPathError, check_path
 from prism_plan.sensing import SensorConfig, sense
-from prism_plan.settings import NavigationConfig
-from prism_plan.tiles import WALL, Cell, TraversalCosts
+from prism_plan.settings import NavigationConfig, resolve_max_steps
+from prism_plan.tiles import GOAL, WALL, Cell, TraversalCosts
 from prism_plan.watchdog import TimeLimitExceeded, time_limit
 from prism_plan.worlds import World
 
 __all__ = ["Episode", "EpisodeResult", "NavigationConfig", "PluginFailure", "bfs_distance", "run_episode",
            "run_episodes"]
+
+
+#: Maps of at most this many cells keep each cell's noise-free view for revisits (see Episode.observe).
+VIEW_CACHE_CELLS = 64 * 64
 
 
 class PluginFailure(RuntimeError):
@@ -71,6 +76,8 @@ class EpisodeResult:
     model_time_s: float = 0.0
     last_hypothesis: np.ndarray | None = None
     last_memory: np.ndarray | None = None
+    max_steps: int | None = None
+    """This episode's step cap when the world sets its own (a MovingAI scenario's), else None."""
 
     def steps_all(self, cap: int) -> int:
         """Steps as the paper's all-episode mean counts them (failures: the cap)."""
@@ -131,23 +138,35 @@ class Episode:
     """
 
     def __init__(self, world: World, world_model: Any, decision: Any, seed: int, *, kind: str,
-                 navigation: NavigationConfig, sensors: SensorConfig, costs: TraversalCosts) -> None:
+                 navigation: NavigationConfig, sensors: SensorConfig, costs: TraversalCosts,
+                 connectivity: int = 4) -> None:
         self.world, self.kind = world, kind
+        if navigation.max_steps <= 0:  # auto: the size-scaled cap (load_config resolves it for runs)
+            navigation = replace(navigation, max_steps=resolve_max_steps(navigation.max_steps, *world.tiles.shape))
         self.nav, self.sensors, self.costs = navigation, sensors, costs
+        # [world] connectivity: planned paths, exploration, moves and the shortest path follow it
+        self.connectivity = connectivity
+        self.max_steps = getattr(world, "max_steps", None) or navigation.max_steps  # a scenario's own cap
         self.world_model = _per_episode(world_model, seed)
         self.decision = _per_episode(decision, seed)
         self.model_rng, self.noise_rng = (np.random.default_rng(s)
                                           for s in np.random.SeedSequence(seed).spawn(2))
-        self.explorer = Explorer(random.Random(seed), history=navigation.history)
+        self.explorer = Explorer(random.Random(seed), history=navigation.history, connectivity=connectivity)
         self.memory = Memory(world.tiles.shape)
+        if getattr(world, "goal_known", False):  # a MovingAI query: the goal cell is given, the terrain is not
+            self.memory.tiles[world.goal] = GOAL
         self._sensed: dict[Cell, Any] = {}
+        # Views are kept per cell only on small maps: a full-size view per visited cell of a 512x512
+        # map would hold gigabytes (the views are the same either way).
+        self._cache_views = self.sensors.noise_sd == 0.0 and world.tiles.size <= VIEW_CACHE_CELLS
         self._memory_view: np.ndarray | None = None
         self.pos = world.start
         self.visits: list[Cell] = [self.pos]
         self._visited: set[Cell] = {self.pos}
         self._revisit = False  # the current cell was stood on before this step
         self.result = EpisodeResult(success=False, steps=0, path=[self.pos],
-                                    shortest=bfs_distance(world.tiles, world.start, world.goal))
+                                    shortest=bfs_moves(world.tiles, world.start, world.goal, connectivity, WALL),
+                                    max_steps=getattr(world, "max_steps", None))
         self.stochastic = bool(hook(world_model, "stochastic", False))
         # A memory-less ablation may declare that only the current view is evidence.
         self.observation_only = hook(world_model, "overlay_source", "memory") == "observation"
@@ -158,14 +177,14 @@ class Episode:
         self._goal_summary: tuple[int, Cell | None] | None = None
         self._goal_mask: np.ndarray | None = None
         self._index = 0  # the episode's row in the lockstep engine's stack of true worlds
-        self.done = self.result.steps >= navigation.max_steps
+        self.done = self.result.steps >= self.max_steps
         if self.done:
             self._finish()
 
     # -- one step, in three parts: observe, interpret, move ------------------------------
     def observe(self) -> View:
         """Sense at the current cell, update memory, and return what the agent knows."""
-        obs = self._sensed.get(self.pos) if self.sensors.noise_sd == 0.0 else None
+        obs = self._sensed.get(self.pos) if self._cache_views else None
         if obs is None:
             obs = sense(self.world.tiles, self.pos, self.sensors, self.noise_rng)
             if self.sensors.noise_sd == 0.0:
@@ -174,7 +193,8 @@ class Episode:
                 for array in (obs.tiles, obs.visible, obs.lidar):
                     if array is not None:
                         array.flags.writeable = False
-                self._sensed[self.pos] = obs
+                if self._cache_views:
+                    self._sensed[self.pos] = obs
             self.memory.update(obs)
             self._memory_view = None
         if self._memory_view is None:  # the view's memory: a read-only copy, new when memory changed
@@ -244,7 +264,7 @@ class Episode:
         if self.uses_belief or count == 1:
             goal = first_goal if count == 1 else None
             nxt = self._planned_move(combined, goal)
-            if nxt is not None and self.world.tiles[nxt] == WALL:
+            if nxt is not None and self._blocked(nxt):
                 self.result.count(outcomes.Key.MOVE_INTO_WALL)
                 nxt = None  # "the planned movement cannot be executed"
         if nxt is None:
@@ -254,7 +274,7 @@ class Episode:
                 self._finish()
                 return
             self.result.fallback_steps += 1
-            if self.world.tiles[nxt] == WALL:  # a wall the (noisy) map called free: a bump, the step counts
+            if self._blocked(nxt):  # a wall the (noisy) map called free: a bump, the step counts
                 self.result.bumps += 1
                 nxt = self.pos
         else:
@@ -263,7 +283,7 @@ class Episode:
 
     def apply_action(self, action: int) -> None:
         """A policy's step: the environment's one step (:func:`prism_plan.dynamics.step`)."""
-        outcome = dynamics.step(self.world.tiles, self.pos, int(action))
+        outcome = dynamics.step(self.world.tiles, self.pos, int(action), self.connectivity)
         self.result.policy_steps += 1
         self.result.bumps += outcome.bumped  # a bump: the agent stays, the step counts
         self._move(outcome.next_pos)
@@ -278,8 +298,14 @@ class Episode:
         if nxt == self.world.goal:
             self.result.success = True
             self._finish()
-        elif self.result.steps >= self.nav.max_steps:
+        elif self.result.steps >= self.max_steps:
             self._finish()
+
+    def _blocked(self, nxt: Cell) -> bool:
+        """The move to ``nxt`` is impossible on the true world: a wall, or (8-connected) a cut corner."""
+        if self.connectivity == 4:
+            return self.world.tiles[nxt] == WALL
+        return not dynamics.legal_move(self.world.tiles, self.pos, nxt)
 
     def _finish(self) -> None:
         self.done = True
@@ -318,7 +344,7 @@ class Episode:
             try:
                 # A belief planner chooses where it heads: any end cell is accepted.
                 end = goal if goal is not None and not self.uses_belief else None
-                cells = check_path(answer, tiles, pos, end)
+                cells = check_path(answer, tiles, pos, end, self.connectivity)
             except InvalidPathError:
                 reason = outcomes.Key.INVALID_PATH
         if reason is not None:
@@ -382,6 +408,7 @@ def run_episodes(
     navigation: NavigationConfig | None = None,
     sensors: SensorConfig | None = None,
     costs: TraversalCosts | None = None,
+    connectivity: int = 4,
 ) -> list[EpisodeResult]:
     """Run episodes in lockstep; ``batch=False`` calls only the single-episode methods.
 
@@ -396,11 +423,12 @@ def run_episodes(
     sensor_cfg = sensors or SensorConfig()
     costs = costs or TraversalCosts()
     kind = kind or _infer_kind(decision)
-    episodes = [Episode(w, world_model, decision, s, kind=kind, navigation=nav, sensors=sensor_cfg, costs=costs)
-                for w, s in zip(worlds, seeds)]
+    episodes = [Episode(w, world_model, decision, s, kind=kind, navigation=nav, sensors=sensor_cfg, costs=costs,
+                        connectivity=connectivity) for w, s in zip(worlds, seeds)]
     live = [e for e in episodes if not e.done]
     worlds_stacked = None
-    if batch and kind == "policy" and lockstep.stackable([w.tiles for w in worlds]):
+    # Policy moves in one step_batch: 4-connected grids of one shape (else one step() each).
+    if batch and kind == "policy" and connectivity == 4 and lockstep.stackable([w.tiles for w in worlds]):
         worlds_stacked = np.stack([w.tiles for w in worlds])
         for i, e in enumerate(episodes):
             e._index = i
@@ -447,7 +475,8 @@ def run_episode(
     navigation: NavigationConfig | None = None,
     sensors: SensorConfig | None = None,
     costs: TraversalCosts | None = None,
+    connectivity: int = 4,
 ) -> EpisodeResult:
     """Run one episode alone (the sequential engine); ``seed`` drives every random choice."""
     return run_episodes([world], world_model, decision, [seed], kind=kind, batch=False,
-                        navigation=navigation, sensors=sensors, costs=costs)[0]
+                        navigation=navigation, sensors=sensors, costs=costs, connectivity=connectivity)[0]

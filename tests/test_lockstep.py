@@ -86,3 +86,12 @@ def test_lockstep_equals_sequential_when_batching_falls_back_between_steps(world
     alone = [run_episode(w, SwitchingModel(), AStarPlanner(), i) for i, w in enumerate(batch)]
     assert [(r.path, r.resamples_adopted) for r in together] == [(r.path, r.resamples_adopted) for r in alone]
     assert sum(r.resamples_adopted for r in alone) > 0
+
+
+def test_large_maps_are_overlaid_one_by_one():
+    from prism_plan.lockstep import BATCH_CELLS
+
+    side = int(BATCH_CELLS ** 0.5) + 1
+    maps = [np.zeros((side, side), dtype=np.int64) for _ in range(2)]
+    assert overlay_all(maps, maps) is None
+    assert overlay_all([m[:8, :8] for m in maps], [m[:8, :8] for m in maps]) is not None
