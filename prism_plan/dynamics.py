@@ -42,7 +42,7 @@ from prism_plan.maps.connectivity import DIAGONAL, check_connectivity
 from prism_plan.tiles import ACTIONS, GOAL, WALL, Cell
 
 __all__ = ["DIAGONAL_ACTIONS", "NUM_ACTIONS", "PAPER_REWARDS", "Rewards", "RewardsLike", "StepOutcome",
-           "legal_move", "reward", "step", "truncated"]
+           "legal_move", "reward", "step", "step_batch", "truncated"]
 
 #: Size of the discrete action space (4-connected, the paper's).
 NUM_ACTIONS = len(ACTIONS)
@@ -114,6 +114,24 @@ def legal_move(tiles: np.ndarray, pos: Cell, nxt: Cell) -> bool:
     if not (0 <= nr < h and 0 <= nc < w) or tiles[nr, nc] == WALL:
         return False
     return r == nr or c == nc or (tiles[nr, c] != WALL and tiles[r, nc] != WALL)
+
+
+_DELTAS = np.array(ACTIONS, dtype=np.int64)
+
+
+def step_batch(worlds: np.ndarray, index: np.ndarray, positions: np.ndarray,
+               actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`step` on a 4-connected grid for many agents at once: agent ``i`` stands at
+    ``positions[i]`` of world ``worlds[index[i]]`` ((N, H, W) true worlds) and takes ``actions[i]``
+    (each 0..3, not checked here: the caller checks).  Returns (next positions (B, 2), bumped (B,)),
+    the values :func:`step` gives one by one.
+    """
+    _, h, w = worlds.shape
+    nxt = positions + _DELTAS[actions]
+    inside = (nxt[:, 0] >= 0) & (nxt[:, 0] < h) & (nxt[:, 1] >= 0) & (nxt[:, 1] < w)
+    rows, cols = np.clip(nxt[:, 0], 0, h - 1), np.clip(nxt[:, 1], 0, w - 1)
+    bumped = ~inside | (worlds[index, rows, cols] == WALL)
+    return np.where(bumped[:, None], positions, nxt), bumped
 
 
 def reward(outcome: StepOutcome, rewards: RewardsLike = PAPER_REWARDS) -> float:

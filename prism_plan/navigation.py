@@ -25,12 +25,12 @@ from typing import Any
 
 import numpy as np
 
-from prism_plan import dynamics, outcomes
+from prism_plan import dynamics, lockstep, outcomes
 from prism_plan.exploration import Explorer
 from prism_plan.interfaces import MapHypothesis, View, hook
 from prism_plan.maps.connectivity import bfs_moves
 from prism_plan.memory import Memory, goal_cells, overlay, overlay_belief
-from prism_plan.paths import InvalidPathError, validate_path
+from prism_plan.paths import InvalidPathError, check_path
 from prism_plan.sensing import SensorConfig, sense
 from prism_plan.settings import NavigationConfig, resolve_max_steps
 from prism_plan.tiles import GOAL, WALL, Cell, TraversalCosts
@@ -162,6 +162,8 @@ class Episode:
         self._memory_view: np.ndarray | None = None
         self.pos = world.start
         self.visits: list[Cell] = [self.pos]
+        self._visited: set[Cell] = {self.pos}
+        self._revisit = False  # the current cell was stood on before this step
         self.result = EpisodeResult(success=False, steps=0, path=[self.pos],
                                     shortest=bfs_moves(world.tiles, world.start, world.goal, connectivity, WALL),
                                     max_steps=getattr(world, "max_steps", None))
@@ -170,6 +172,11 @@ class Episode:
         self.observation_only = hook(world_model, "overlay_source", "memory") == "observation"
         self.uses_belief = kind == "planner" and bool(hook(decision, "uses_belief", False))
         self.combined: np.ndarray | None = None
+        # The combined map's goal cells as (count, first cell in row-major order), set by the
+        # lockstep engine's batched overlay; None: found from the map (the sequential engine).
+        self._goal_summary: tuple[int, Cell | None] | None = None
+        self._goal_mask: np.ndarray | None = None
+        self._index = 0  # the episode's row in the lockstep engine's stack of true worlds
         self.done = self.result.steps >= self.max_steps
         if self.done:
             self._finish()
@@ -204,6 +211,7 @@ class Episode:
         t0 = time.perf_counter()
         self.hypothesis = hypothesis
         self.combined = overlay(hypothesis.tiles, self._evidence)
+        self._goal_summary = self._goal_mask = None  # the batched overlay's, of an earlier step
         self._goals = _goal_set(self.combined) if self.wants_resample() else None
         self.explorer.record(self.pos)
         self.result.model_time_s += time.perf_counter() - t0
@@ -216,7 +224,7 @@ class Episode:
         policy acts on the first draw.
         """
         return (self.stochastic and self.kind == "planner" and self.nav.backtrack_resamples > 0
-                and self.pos in self.visits[:-1])
+                and self._revisit)
 
     def offer(self, draw: MapHypothesis) -> bool:
         """One resample draw: adopted when its goal cells differ; returns whether to stop drawing."""
@@ -225,9 +233,17 @@ class Episode:
         adopted = _goal_set(alternative) != self._goals
         if adopted:
             self.combined, self.hypothesis = alternative, draw
+            self._goal_summary = None
             self.result.resamples_adopted += 1
         self.result.model_time_s += time.perf_counter() - t0
         return adopted
+
+    def _adopt(self, draw: MapHypothesis, combined: np.ndarray, goal_mask: np.ndarray,
+               summary: tuple[int, Cell | None]) -> None:
+        """The batched twin of an adopted :meth:`offer` (the goal mask and summary computed for it)."""
+        self.combined, self.hypothesis = combined, draw
+        self._goal_mask, self._goal_summary = goal_mask, summary
+        self.result.resamples_adopted += 1
 
     def _predict_one(self) -> MapHypothesis:
         try:
@@ -240,9 +256,13 @@ class Episode:
         combined = self.combined
         assert combined is not None, "interpret() comes before plan_and_move()"
         nxt: Cell | None = None
-        goals = goal_cells(combined)
-        if self.uses_belief or len(goals) == 1:
-            goal = goals[0] if len(goals) == 1 else None
+        summary = self._goal_summary
+        if summary is None:
+            goals = goal_cells(combined)
+            summary = (len(goals), goals[0] if goals else None)
+        count, first_goal = summary
+        if self.uses_belief or count == 1:
+            goal = first_goal if count == 1 else None
             nxt = self._planned_move(combined, goal)
             if nxt is not None and self._blocked(nxt):
                 self.result.count(outcomes.Key.MOVE_INTO_WALL)
@@ -273,6 +293,8 @@ class Episode:
         self.result.steps += 1
         self.result.path.append(nxt)
         self.visits.append(nxt)
+        self._revisit = nxt in self._visited
+        self._visited.add(nxt)
         if nxt == self.world.goal:
             self.result.success = True
             self._finish()
@@ -317,12 +339,12 @@ class Episode:
             reason = outcomes.Key.OVER_BUDGET
         if reason is None and answer is None:
             reason = outcomes.Key.NO_PATH
-        path = None
+        cells = None
         if reason is None:
             try:
                 # A belief planner chooses where it heads: any end cell is accepted.
                 end = goal if goal is not None and not self.uses_belief else None
-                path = validate_path(answer, tiles, pos, end, self.costs, self.connectivity)
+                cells = check_path(answer, tiles, pos, end, self.connectivity)
             except InvalidPathError:
                 reason = outcomes.Key.INVALID_PATH
         if reason is not None:
@@ -330,7 +352,7 @@ class Episode:
                 result.planner_failures += 1
             result.count(reason)
             return None
-        return path.cells[1] if len(path.cells) > 1 else None
+        return cells[1] if len(cells) > 1 else None
 
 
 def _predict_all(world_model: Any, episodes: Sequence[Episode], views: Sequence[View],
@@ -404,10 +426,20 @@ def run_episodes(
     episodes = [Episode(w, world_model, decision, s, kind=kind, navigation=nav, sensors=sensor_cfg, costs=costs,
                         connectivity=connectivity) for w, s in zip(worlds, seeds)]
     live = [e for e in episodes if not e.done]
+    worlds_stacked = None
+    # Policy moves in one step_batch: 4-connected grids of one shape (else one step() each).
+    if batch and kind == "policy" and connectivity == 4 and lockstep.stackable([w.tiles for w in worlds]):
+        worlds_stacked = np.stack([w.tiles for w in worlds])
+        for i, e in enumerate(episodes):
+            e._index = i
     while live:
         views = [e.observe() for e in live]
-        for e, h in zip(live, _timed_predict(world_model, live, views, batch)):
-            e.interpret(h)
+        hypotheses = _timed_predict(world_model, live, views, batch)
+        if batch:
+            lockstep.interpret_all(live, hypotheses)
+        else:
+            for e, h in zip(live, hypotheses):
+                e.interpret(h)
         # Backtrack resampling, one batched draw per round for the episodes still drawing;
         # each episode draws from its own generator in the same order as alone.
         drawing = [e for e in live if e.wants_resample()]
@@ -415,10 +447,17 @@ def run_episodes(
             if not drawing:
                 break
             draws = _timed_predict(world_model, drawing, [e.view for e in drawing], batch)
-            drawing = [e for e, d in zip(drawing, draws) if not e.offer(d)]
+            if batch:
+                drawing = lockstep.offer_all(drawing, draws)
+            else:
+                drawing = [e for e, d in zip(drawing, draws) if not e.offer(d)]
         if kind == "policy":
-            for e, action in zip(live, _act_all(decision, live, batch)):
-                e.apply_action(action)
+            actions = _act_all(decision, live, batch)
+            if batch:
+                lockstep.apply_all(live, actions, worlds_stacked)
+            else:
+                for e, action in zip(live, actions):
+                    e.apply_action(action)
         else:
             for e in live:
                 e.plan_and_move()

@@ -10,6 +10,15 @@
 
 Estimate ``e`` (0-based) loads checkpoint ``e + 1``.  Actions are greedy
 (argmax Q) in fp32.
+
+``act_batch`` picks exactly the actions ``act`` would: a batched forward
+rounds differently from a single one (by ~1e-7 of the Q-values, measured), which
+can flip an argmax only between near-equal Q-values, so a state whose best
+Q-value leads the runner-up by no more than :data:`TIE_MARGIN` (relative) is
+settled by the single-state forward ``act`` runs.  A process-wide cache maps a
+state to its greedy action (a stuck agent revisits the same states); it holds
+only such settled actions, so a row never depends on which episodes (of its
+unit, or of an earlier unit in the process) met a state first.
 """
 
 from __future__ import annotations
@@ -31,6 +40,18 @@ from planners.dqn.checkpoints import (
 from planners.dqn.network import QNetwork, encode_state, encode_states
 from prism_plan.files import checkpoint_provenance
 from prism_plan.interfaces import PluginContext, View
+
+#: A batched forward's greedy action stands when its Q-value leads the runner-up by more than this,
+#: relative to max(1, max |Q|); batched and single forwards differ by < 4e-7 of it (measured on the
+#: shipped checkpoints at batch sizes 7-400).  Closer calls are settled by the single forward.
+TIE_MARGIN = 1e-4
+
+
+def clear_actions(q: torch.Tensor) -> list[bool]:
+    """For (B, 4) Q-values: whether each row's greedy action leads by more than :data:`TIE_MARGIN`."""
+    top = torch.topk(q, 2, dim=1).values
+    scale = q.abs().amax(dim=1).clamp(min=1.0)
+    return ((top[:, 0] - top[:, 1]) > TIE_MARGIN * scale).tolist()
 
 
 class DQNPolicy:
@@ -112,6 +133,21 @@ class DQNPolicy:
         tiles = np.asarray(self.state_tiles(hypothesis, view), dtype=np.int8)
         return tiles, tiles.tobytes() + bytes(int(x) for x in view.position)
 
+    def _keys(self, hypotheses: Sequence[np.ndarray], views: Sequence[View]) -> tuple[np.ndarray, list[bytes]]:
+        """(B, H, W) int8 states and their cache keys, as :meth:`_key` makes them one by one."""
+        states = [self.state_tiles(h, v) for h, v in zip(hypotheses, views)]
+        first = states[0]
+        if not all(type(a) is np.ndarray and a.shape == first.shape for a in states):
+            keyed = [self._key(h, v) for h, v in zip(hypotheses, views)]
+            return np.stack([t for t, _ in keyed]), [k for _, k in keyed]
+        tiles = np.stack(states).astype(np.int8, copy=False)
+        raw, size = tiles.tobytes(), first.size
+        positions = np.array([v.position for v in views], dtype=np.int64)
+        if positions.shape != (len(views), 2) or positions.min() < 0 or positions.max() > 255:
+            return tiles, [self._key(h, v)[1] for h, v in zip(hypotheses, views)]
+        places = positions.astype(np.uint8).tobytes()  # bytes(int(x) for x in position), all at once
+        return tiles, [raw[i * size:(i + 1) * size] + places[2 * i:2 * i + 2] for i in range(len(views))]
+
     def _remember(self, key: bytes, action: int) -> None:
         self._cache[key] = action
         if len(self._cache) > self._cache_size:
@@ -129,27 +165,35 @@ class DQNPolicy:
     def act_batch(self, hypotheses: Sequence[np.ndarray], views: Sequence[View]) -> list[int]:
         """``[act(h, v) for h, v in zip(hypotheses, views)]`` with one network forward for the uncached states.
 
-        Agrees with ``act`` up to float rounding of the batched convolutions (an
-        argmax between near-equal Q-values can flip; see tests/test_dqn_batch.py).
+        Near-ties of the batched forward are settled by the single forward (see the module docstring),
+        so the actions are ``act``'s.
         """
         if len(hypotheses) != len(views):
             raise ValueError(f"act_batch: {len(hypotheses)} maps but {len(views)} views")
-        keyed = [self._key(h, v) for h, v in zip(hypotheses, views)]
-        actions: list[int | None] = [self._cache.get(key) for _, key in keyed]
+        if not hypotheses:
+            return []
+        states, keys = self._keys(hypotheses, views)
+        cache = self._cache
+        actions: list[int | None] = [cache.get(key) for key in keys]
         todo: dict[bytes, int] = {}          # each distinct uncached state once, in first-seen order
-        for i, (_, key) in enumerate(keyed):
+        for i, key in enumerate(keys):
             if actions[i] is None and key not in todo:
                 todo[key] = i
         if todo:
             rows = list(todo.values())
-            tiles = torch.from_numpy(np.stack([keyed[i][0] for i in rows]))
+            tiles = torch.from_numpy(states[rows])
             positions = torch.tensor([views[i].position for i in rows], dtype=torch.int64)
             with torch.inference_mode():
-                best = self.net(encode_states(tiles, positions)).argmax(dim=1).tolist()
+                x = encode_states(tiles, positions)
+                q = self.net(x)
+                best = q.argmax(dim=1).tolist()
+                for j, clear in enumerate(clear_actions(q)):
+                    if not clear:  # a near-tie: the single forward act() runs decides
+                        best[j] = int(self.net(x[j:j + 1].clone()).argmax(dim=1)[0])
             for key, action in zip(todo, best):
                 self._remember(key, action)
             found = dict(zip(todo, best))
-            actions = [found[key] if a is None else a for a, (_, key) in zip(actions, keyed)]
+            actions = [found[key] if a is None else a for a, key in zip(actions, keys)]
         return actions  # type: ignore[return-value]
 
 

@@ -1,0 +1,97 @@
+"""The lockstep engine's batched steps against the single-episode functions they replace."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from prism_plan.lockstep import overlay_all
+from prism_plan.memory import goal_cells, overlay
+from prism_plan.tiles import GOAL, UNKNOWN
+
+
+def _maps(n: int, seed: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    rng = np.random.default_rng(seed)
+    hypotheses = [rng.choice([0, 1, 2, GOAL], size=(7, 9), p=[0.6, 0.3, 0.07, 0.03]) for _ in range(n)]
+    evidence = [np.where(rng.random((7, 9)) < rng.random(), rng.integers(0, 4, (7, 9)), UNKNOWN)
+                for _ in range(n)]
+    return hypotheses, evidence
+
+
+def test_batched_overlay_and_goal_cells_equal_the_single_functions():
+    hypotheses, evidence = _maps(300, seed=2)
+    combined, goals, summaries = overlay_all(hypotheses, evidence)
+    counts = set()
+    for i, (h, e) in enumerate(zip(hypotheses, evidence)):
+        one = overlay(h, e)
+        assert combined[i].dtype == one.dtype and np.array_equal(combined[i], one)
+        cells = goal_cells(one)
+        assert np.array_equal(goals[i], one == GOAL)
+        assert summaries[i] == (len(cells), cells[0] if cells else None)
+        counts.add(min(len(cells), 2))
+    assert counts == {0, 1, 2}   # no goal, one goal and several goals all occur
+
+
+@pytest.mark.parametrize("spoil", ["dtype", "shape", "list"])
+def test_maps_that_do_not_stack_are_left_to_the_single_functions(spoil):
+    hypotheses, evidence = _maps(4, seed=3)
+    if spoil == "dtype":
+        hypotheses[2] = hypotheses[2].astype(np.int32)
+    elif spoil == "shape":
+        evidence[1] = evidence[1][:, :8]
+    else:
+        hypotheses[0] = hypotheses[0].tolist()
+    assert overlay_all(hypotheses, evidence) is None
+
+
+def test_a_policy_step_skips_the_goal_cells():
+    hypotheses, evidence = _maps(5, seed=4)
+    combined, goals, summaries = overlay_all(hypotheses, evidence, with_goals=False)
+    assert goals is None and summaries is None
+    assert all(np.array_equal(c, overlay(h, e)) for c, h, e in zip(combined, hypotheses, evidence))
+
+
+class SwitchingModel:
+    """A stochastic model whose batched answers stack on some calls and not on others (the dtype
+    changes every third call); the values are those of ``predict``."""
+
+    name = "switching"
+    stochastic = True
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def predict(self, view, rng):
+        from prism_plan.interfaces import MapHypothesis
+
+        guess = rng.choice([0, 1, GOAL], size=view.memory.shape, p=[0.85, 0.145, 0.005])
+        return MapHypothesis(tiles=np.where(view.memory == UNKNOWN, guess, view.memory))
+
+    def predict_batch(self, views, rngs):
+        from prism_plan.interfaces import MapHypothesis
+
+        self.calls += 1
+        dtype = np.int32 if self.calls % 3 == 0 else np.int64
+        return [MapHypothesis(tiles=self.predict(v, r).tiles.astype(dtype)) for v, r in zip(views, rngs)]
+
+
+def test_lockstep_equals_sequential_when_batching_falls_back_between_steps(worlds):
+    from planners.astar import AStarPlanner
+    from prism_plan.navigation import run_episode, run_episodes
+
+    # (Before the fix, a step overlaid one by one kept the goal masks of an earlier batched step, and a
+    # batched resample offer compared against those: 3 of these 60 episodes went another way.)
+    batch = worlds[-60:]
+    together = run_episodes(batch, SwitchingModel(), AStarPlanner(), list(range(60)))
+    alone = [run_episode(w, SwitchingModel(), AStarPlanner(), i) for i, w in enumerate(batch)]
+    assert [(r.path, r.resamples_adopted) for r in together] == [(r.path, r.resamples_adopted) for r in alone]
+    assert sum(r.resamples_adopted for r in alone) > 0
+
+
+def test_large_maps_are_overlaid_one_by_one():
+    from prism_plan.lockstep import BATCH_CELLS
+
+    side = int(BATCH_CELLS ** 0.5) + 1
+    maps = [np.zeros((side, side), dtype=np.int64) for _ in range(2)]
+    assert overlay_all(maps, maps) is None
+    assert overlay_all([m[:8, :8] for m in maps], [m[:8, :8] for m in maps]) is not None
