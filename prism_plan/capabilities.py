@@ -15,10 +15,11 @@ plug-in runs anywhere except on 8-connected grids:
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 from prism_plan import gridsize, registry
+from prism_plan.errors import UserError
 from prism_plan.interfaces import hook
 from prism_plan.maps import source as world_source
 
@@ -72,3 +73,33 @@ def refused_conditions(conditions: Iterable[Any], refused: dict[tuple[str, str],
     """The conditions that use a refused plug-in."""
     return [c for c in conditions
             if ("worldmodel", c.world_model) in refused or (c.kind, c.decision) in refused]
+
+
+def runnable(conditions: Sequence[Any], config: Any, named: dict[str, Sequence[str]],
+             warn: Callable[[str], Any]) -> list[Any]:
+    """The conditions whose plug-ins can run on the configured worlds.
+
+    ``named`` maps a kind ("worldmodel", "planner", "policy") to the names the
+    user gave.  A refused plug-in the user named is a :class:`UserError` (one
+    line: each one and why; a named policy also answers for the world model it
+    reads); one that is only there by default is skipped with one ``warn`` line.
+    """
+    if world_source.is_fixed_map(config):
+        world_source.load(config)  # a missing or broken map or scenario file: one line, before anything runs
+    refused = refusals(conditions, config)
+    if not refused:
+        return list(conditions)
+    hard = [reason for (kind, name), reason in refused.items() if name in named.get(kind, ())]
+    hard += [f"policy {c.decision!r} (it reads the {reason})" for c in conditions
+             if c.kind == "policy" and c.decision in named.get("policy", ())
+             and (reason := refused.get(("worldmodel", c.world_model)))]
+    if hard:
+        raise UserError("cannot run on these worlds: " + "; ".join(dict.fromkeys(hard))
+                        + "; leave it out of --world-models/--planners/--policies")
+    skipped = refused_conditions(conditions, refused)
+    for reason in refused.values():
+        warn(f"warning: skipping {reason}")
+    left = [c for c in conditions if c not in skipped]
+    if not left:
+        raise UserError("no condition can run on these worlds: " + "; ".join(refused.values()))
+    return left

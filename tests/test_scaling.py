@@ -12,9 +12,11 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from prism_plan.capabilities import runnable
 from prism_plan.cli import main
 from prism_plan.config import ConfigError, load_config
-from prism_plan.gridsize import GridSizeError, keep_supported, supports
+from prism_plan.errors import UserError
+from prism_plan.gridsize import supports
 from prism_plan.harness import WorkUnit, build, build_conditions, planner_condition, run_unit
 from prism_plan.navigation import run_episode
 from prism_plan.scaling import condition_metrics
@@ -118,16 +120,18 @@ def test_default_selections_tied_to_10x10_are_skipped_with_one_warning():
     config = load_config(overrides={"world": {"size": 16}})
     conditions = build_conditions(["memory", "gan"], ["astar"], ["dqn-memory"])
     warnings: list[str] = []
-    kept = keep_supported(conditions, config, set(), warnings.append)
+    kept = runnable(conditions, config, {}, warnings.append)
     assert [c.id for c in kept] == ["memory+astar"]
-    assert len(warnings) == 1 and "'gan'" in warnings[0] and "'dqn-memory'" in warnings[0]
-    assert keep_supported(conditions, load_config(), set(), warnings.append) == conditions  # 10x10: all run
+    assert len(warnings) == 2 and "'gan'" in warnings[0] and "'dqn-memory'" in warnings[1]
+    assert all("16x16" in w and w.startswith("warning: skipping") for w in warnings)
+    assert runnable(conditions, load_config(), {}, warnings.append) == conditions  # 10x10: all run
+    assert len(warnings) == 2
 
 
 def test_a_named_policy_on_a_refused_world_model_is_refused():
     config = load_config(overrides={"world": {"size": 16}})
-    with pytest.raises(GridSizeError, match=r"world model 'gan'.*16x16"):
-        keep_supported(build_conditions([], [], ["dqn-gan"]), config, {("policy", "dqn-gan")}, print)
+    with pytest.raises(UserError, match=r"policy 'dqn-gan' \(it reads the world model 'gan' does not run on 16x16"):
+        runnable(build_conditions([], [], ["dqn-gan"]), config, {"policy": ["dqn-gan"]}, print)
 
 
 def test_compare_refuses_named_plugins_tied_to_10x10_in_one_line(tmp_path):

@@ -11,7 +11,7 @@ from pathlib import Path
 import click
 from tqdm import tqdm
 
-from prism_plan import outcomes, registry
+from prism_plan import capabilities, outcomes, registry
 from prism_plan.cliutil import profile_option
 from prism_plan.config import load_config
 from prism_plan.errors import Interrupted, UserError, user_errors
@@ -121,9 +121,9 @@ def command(world_models: str | None, planners: str | None, policies: str | None
                 click.echo(f"warning: skipping policy {name!r}: its world model {wm!r} fails to load", err=True)
                 pols.remove(name)
     conditions = build_conditions(wms, pls, pols)
-    conditions = _runnable(conditions, config, named={"worldmodel": wms if world_models is not None else [],
-                                                      "planner": pls if planners is not None else [],
-                                                      "policy": pols if policies is not None else []})
+    named = {"worldmodel": wms if world_models is not None else [], "planner": pls if planners is not None else [],
+             "policy": pols if policies is not None else []}
+    conditions = capabilities.runnable(conditions, config, named, warn=lambda msg: click.echo(msg, err=True))
     if config.world.source == "generated" and config.world.size != 10 and config.navigation.max_steps == 100:
         click.echo(f"note: navigation.max_steps = 100 is the paper's cap for 10x10; on {config.world.size}x"
                    f"{config.world.size} worlds max_steps = 0 gives the size-scaled cap "
@@ -238,35 +238,6 @@ def _levels_text(config) -> str:
         return f"{len(levels)} levels x {config.protocol.episodes_per_level} episodes"
     counts = "/".join(str(world_source.episode_count(config, lv)) for lv in sorted(levels))
     return f"{len(levels)} bucket ranges x {counts} scenarios of {world_source.load(config).scen_path.name}"
-
-
-def _runnable(conditions, config, named: dict[str, list[str]]):
-    """The conditions whose plug-ins can run on the configured worlds (prism_plan.capabilities).
-
-    A refused plug-in the user named is an error (one line: each one and why);
-    one that is only there by default is skipped with a warning.
-    """
-    from prism_plan.capabilities import refusals, refused_conditions
-
-    if world_source.is_fixed_map(config):
-        world_source.load(config)  # a missing or broken map or scenario file: one line, before anything runs
-    refused = refusals(conditions, config)
-    if not refused:
-        return conditions
-    hard = [reason for (kind, name), reason in refused.items() if name in named.get(kind, [])]
-    hard += [f"policy {c.decision!r} (it reads the {reason})" for c in conditions
-             if c.kind == "policy" and c.decision in named["policy"]
-             and (reason := refused.get(("worldmodel", c.world_model)))]
-    if hard:
-        raise UserError("cannot run on these worlds: " + "; ".join(dict.fromkeys(hard))
-                        + "; leave it out of --world-models/--planners/--policies")
-    skipped = refused_conditions(conditions, refused)
-    for reason in refused.values():
-        click.echo(f"warning: skipping {reason}", err=True)
-    left = [c for c in conditions if c not in skipped]
-    if not left:
-        raise UserError("no condition can run on these worlds: " + "; ".join(refused.values()))
-    return left
 
 
 #: Runs of at least this many episodes print an estimated time first.

@@ -18,11 +18,11 @@ from pathlib import Path
 
 import click
 
+from prism_plan import capabilities
 from prism_plan.cliutil import profile_option
 from prism_plan.config import load_config, to_toml
 from prism_plan.errors import UserError, user_errors
 from prism_plan.files import atomic_write_text
-from prism_plan.gridsize import keep_supported
 from prism_plan.scaling import PLANNERS, SIZES, WORLD_MODELS, size_dir
 
 #: Studies of at least this many pending episodes print an estimated time first (as compare does).
@@ -85,7 +85,7 @@ def command(sizes: str, episodes: int, estimates: int, world_models: str, planne
     size_list = parse_sizes(sizes)
     wms, pls = _names(world_models, WORLD_MODELS), _names(planners, PLANNERS)
     conditions = build_conditions(wms, pls, [])
-    named = {("worldmodel", n) for n in wms} | {("planner", n) for n in pls}
+    named = {"worldmodel": wms, "planner": pls}
     configs = {}
     for size in size_list:  # everything is checked before anything runs
         overrides = {"world": {"size": size}, "navigation": {"max_steps": 0},
@@ -93,7 +93,7 @@ def command(sizes: str, episodes: int, estimates: int, world_models: str, planne
         if seed is not None:
             overrides["protocol"]["seed"] = seed
         configs[size] = config = load_config(profile, config_file, overrides)
-        keep_supported(conditions, config, named, lambda msg: None)
+        capabilities.runnable(conditions, config, named, warn=lambda msg: None)
     out.mkdir(parents=True, exist_ok=True)
     (out / "inputs").mkdir(exist_ok=True)
     pending = {}
