@@ -23,5 +23,5 @@ TARGETS: dict[str, tuple[str, ...]] = {
                               "tests/test_navigation.py", "tests/test_episode_plugins.py"),
     "prism_plan.dynamics": ("tests/test_dynamics.py", "tests/test_connectivity_loop.py"),
     "prism_plan.gridsize": ("tests/test_scaling.py",),
-    "prism_plan.capabilities": ("tests/test_world_source.py", "tests/test_scaling.py"),
+    "prism_plan.capabilities": ("tests/test_capabilities.py", "tests/test_scaling.py"),
 }
