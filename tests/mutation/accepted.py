@@ -7,6 +7,8 @@ entry survives edits elsewhere in the module; it lapses when its line changes.
 from __future__ import annotations
 
 ACCEPTED: dict[tuple[str, str, int, str], str] = {
+    ("prism_plan.gridsize", "if TYPE_CHECKING:", 0, "removed if statement"):
+        "equivalent: the block only imports Config for annotations; importing it at run time changes nothing",
     ("prism_plan.seeds", "return int(seq.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))", 34, "1 -> 2"):
         "equivalent: the first word of generate_state(2) is generate_state(1)'s only word",
     ("prism_plan.seeds", "return int(seq.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))", 54, "0 -> -1"):
