@@ -84,11 +84,7 @@ def runnable(conditions: Sequence[Any], config: Any, named: dict[str, Sequence[s
     line: each one and why; a named policy also answers for the world model it
     reads); one that is only there by default is skipped with one ``warn`` line.
     """
-    if world_source.is_fixed_map(config):
-        world_source.load(config)  # a missing or broken map or scenario file: one line, before anything runs
-    refused = refusals(conditions, config)
-    if not refused:
-        return list(conditions)
+    refused = refusals(conditions, config)  # reads a fixed map's files: a broken one is one line here
     hard = [reason for (kind, name), reason in refused.items() if name in named.get(kind, ())]
     hard += [f"policy {c.decision!r} (it reads the {reason})" for c in conditions
              if c.kind == "policy" and c.decision in named.get("policy", ())

@@ -151,7 +151,7 @@ def truncated(outcome: StepOutcome, steps_taken: int, max_steps: int) -> bool:
     return not outcome.reached_goal and steps_taken >= max_steps
 
 
-def _action_index(action: object, connectivity: int = 4) -> int:
+def _action_index(action: object, connectivity: int) -> int:
     # ACTIONS[-1] would silently be "west": reject anything that is not 0..3 (0..7 when 8-connected).
     count = NUM_ACTIONS if connectivity == 4 else NUM_ACTIONS + len(DIAGONAL_ACTIONS)
     names = "north, south, east, west" + ("" if connectivity == 4 else ", north-east, north-west, "

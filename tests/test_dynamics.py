@@ -47,6 +47,16 @@ def test_step_rejects_actions_outside_the_four(action):
         dynamics.step(_tiles(), (2, 2), action)
 
 
+@pytest.mark.parametrize("connectivity,action,accepted", [
+    (4, 4, "0..3 (north, south, east, west)"),
+    (8, 8, "0..7 (north, south, east, west, north-east, north-west, south-east, south-west)"),
+], ids=["4-connected", "8-connected"])
+def test_a_rejected_action_is_told_the_accepted_ones(connectivity, action, accepted):
+    with pytest.raises(ValueError) as err:
+        dynamics.step(_tiles(), (2, 2), action, connectivity=connectivity)
+    assert f"action must be an integer {accepted}, got {action!r}" == str(err.value)
+
+
 def test_numpy_integer_actions_are_accepted():
     assert dynamics.step(_tiles(), (2, 2), np.int64(2)).next_pos == (2, 3)
 

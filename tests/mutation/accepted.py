@@ -7,6 +7,18 @@ entry survives edits elsewhere in the module; it lapses when its line changes.
 from __future__ import annotations
 
 ACCEPTED: dict[tuple[str, str, int, str], str] = {
+    ("prism_plan.capabilities", "if key in seen:", 12, "removed if statement"):
+        "equivalent: without the de-duplication a plug-in's reason is computed again and written to the same key",
+    ("prism_plan.capabilities", "continue", 16, "removed continue statement"):
+        "equivalent: without the de-duplication a plug-in's reason is computed again and written to the same key",
+    ("prism_plan.capabilities", "seen.add(key)", 12, "removed expr statement"):
+        "equivalent: without the de-duplication a plug-in's reason is computed again and written to the same key",
+    ("prism_plan.dynamics", "return False", 8, "return X -> return None"):
+        "equivalent: legal_move's callers test it for truth only; None is as false as False",
+    ("prism_plan.dynamics", "rows, cols = np.clip(nxt[:, 0], 0, h - 1), np.clip(nxt[:, 1], 0, w - 1)", 36, "0 -> -1"):
+        "equivalent: a row clipped to -1 is read only for an agent outside the grid, which bumps anyway",
+    ("prism_plan.dynamics", "rows, cols = np.clip(nxt[:, 0], 0, h - 1), np.clip(nxt[:, 1], 0, w - 1)", 66, "0 -> -1"):
+        "equivalent: a column clipped to -1 is read only for an agent outside the grid, which bumps anyway",
     ("prism_plan.gridsize", "if TYPE_CHECKING:", 0, "removed if statement"):
         "equivalent: the block only imports Config for annotations; importing it at run time changes nothing",
     ("prism_plan.seeds", "return int(seq.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))", 34, "1 -> 2"):
