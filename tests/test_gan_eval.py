@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 from prism_plan.tiles import EMPTY, GOAL, UNKNOWN, WALL
-from worldmodels.centre_prior import nearest_unknown_to_centre
-from worldmodels.gan.evaluation import (
+from prism_plan.wm_metrics import (
     Snapshots,
     baselines,
     goal_metrics,
@@ -15,6 +14,7 @@ from worldmodels.gan.evaluation import (
     map_metrics,
     probability_metrics,
 )
+from worldmodels.centre_prior import nearest_unknown_to_centre
 
 
 def _snaps(memory, truth) -> Snapshots:

@@ -120,11 +120,10 @@ def command(out: str, world_models: str, checkpoints: tuple[str, ...], seeds: st
     for name in names:
         registry.resolve("worldmodel", name)
     cfg = _with_checkpoints(load_config(profile, config_path), names, checkpoints)
-    from prism_plan.gridsize import GridSizeError, refusal, supports
+    from prism_plan.capabilities import refusal
 
-    size = cfg.world.size
-    if refused := [("worldmodel", n) for n in names if not supports("worldmodel", n, cfg, size, size)]:
-        raise GridSizeError(refusal(refused, size, size))
+    if reasons := [reason for n in names if (reason := refusal("worldmodel", n, cfg))]:
+        raise UserError("cannot evaluate on these worlds: " + "; ".join(reasons))
     levels = cfg.protocol.randomness_levels
     if worlds % len(levels):
         raise UserError(f"--worlds {worlds} must be a multiple of the {len(levels)} randomness levels")

@@ -21,46 +21,25 @@ a shared machine.
 from __future__ import annotations
 
 import argparse
-import random
 import time
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 import pytest
+from bench_posterior import (
+    bench_views,  # the posterior benchmark's views (a sibling in tests/benchmarks)
+)
 
 from prism_plan import registry
 from prism_plan.config import load_config
-from prism_plan.exploration import Explorer
 from prism_plan.harness import build
 from prism_plan.interfaces import View
-from prism_plan.memory import Memory, goal_cells, overlay, overlay_belief
-from prism_plan.sensing import SensorConfig, sense
-from prism_plan.worlds import generate_world
+from prism_plan.memory import goal_cells, overlay, overlay_belief
 
-LEVELS = (0.0, 0.25, 0.5, 0.75, 1.0)
 WORLD_MODELS = ("centre-prior", "memory", "gan", "posterior", "unet")
 RULES = ("astar", "astar-risk", "goal-commit", "hindsight")
 BELIEF_SOURCES = ("posterior", "gan", "unet")
-
-
-def bench_views(worlds: int, seed: int = 0) -> list[View]:
-    """Views after 0, 10, 20, 40 and 60 exploration moves, ``worlds`` worlds per level."""
-    views = []
-    for level in LEVELS:
-        for i in range(worlds):
-            w = generate_world(10, level, np.random.default_rng(seed * 7919 + 100 * i + int(level * 4)))
-            memory, pos, explorer, visits = Memory(w.tiles.shape), w.start, Explorer(random.Random(i)), [w.start]
-            for t in range(61):
-                obs = sense(w.tiles, pos, SensorConfig())
-                memory.update(obs)
-                if t in (0, 10, 20, 40, 60):
-                    views.append(View(memory=memory.tiles.copy(), observation=obs.tiles, visible=obs.visible,
-                                      lidar=None, position=pos, visits=tuple(visits), step=t))
-                explorer.record(pos)
-                pos = explorer.choose(memory.tiles, pos)
-                visits.append(pos)
-    return views
 
 
 def _timed(fn: Callable[[], Any]) -> tuple[float, float, Any]:
