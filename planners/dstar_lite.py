@@ -204,6 +204,33 @@ def _sync(tiles, previous, table, cost, changed):
     return count, True
 
 
+@njit(cache=True)
+def _sync_box(block, r0, c0, w, previous, table, cost, changed):
+    """:func:`_sync` on one block of the map only: ``block`` is ``tiles[r0:r0+bh, c0:c0+bw]`` of a map
+    ``w`` wide, the cells a change hint names (the rest cannot differ from the previous call's)."""
+    bh, bw = block.shape
+    width = w + 2
+    if (r0 < 0 or c0 < 0 or c0 + bw > w or (r0 + bh) * w > previous.shape[0] or changed.shape[0] < bh * bw
+            or cost.shape[0] != previous.shape[0] // w * width + 2 * width or table.shape[0] != 5):
+        raise IndexError("D* Lite: the hinted block does not fit the kept arrays")
+    count = 0
+    for dr in range(bh):
+        r = r0 + dr
+        for dc in range(bw):
+            c = c0 + dc
+            code = block[dr, dc]
+            i = r * w + c
+            if code != previous[i]:
+                if code < -1 or code > 3:
+                    return count, False
+                previous[i] = code
+                p = (r + 1) * width + c + 1
+                cost[p] = table[code + 1]
+                changed[count] = p
+                count += 1
+    return count, True
+
+
 @njit(cache=True, boundscheck=True)
 def _repair(changed, goal, start, km, width, kind, cost, g, rhs, k1, k2, inopen, heap, meta,
             offsets, lengths, side_a, side_b):
@@ -261,6 +288,8 @@ class DStarLitePlanner:
 
     name = "dstar-lite"
     connectivities = (4, 8)
+    #: The harness may name the block of cells that can have changed since the previous call.
+    accepts_changes = True
     #: Start over instead of repairing when more than this fraction of the cells changed at once.
     rebuild_fraction = 0.25
 
@@ -281,14 +310,18 @@ class DStarLitePlanner:
         if _WARM:
             return
         _WARM.append(True)
-        tiles = np.zeros((9, 9), dtype=np.int64)
         for connectivity in (4, 8):
-            planner = type(self)(connectivity)
-            planner.plan(tiles, (0, 0), (8, 8))
-            tiles[4, :8] = 1
-            planner.plan(tiles, (0, 1), (8, 8))  # one move on: the repair path
-            tiles[4, :8] = 0
-            planner.plan(tiles.astype(np.int8), (0, 2), (8, 8))
+            for writeable in (True, False):  # the harness hands planners read-only maps: its own signature
+                tiles = np.zeros((9, 9), dtype=np.int64)
+                frozen = tiles.view()
+                frozen.flags.writeable = writeable
+                planner = type(self)(connectivity)
+                planner.plan(frozen, (0, 0), (8, 8))
+                tiles[4, :8] = 1
+                planner.plan(frozen, (0, 1), (8, 8))  # one move on: the repair path
+                tiles[4, :8] = 0
+                planner.plan(frozen, (0, 2), (8, 8), changed=(4, 5, 0, 8))  # a change hint
+                planner.plan(frozen.astype(np.int8), (0, 3), (8, 8))
 
     def for_episode(self, seed: int) -> DStarLitePlanner:
         """A fresh planner for one episode (the search never carries over between episodes)."""
@@ -299,23 +332,27 @@ class DStarLitePlanner:
         self._state = None
 
     def plan(self, tiles: np.ndarray, start: Cell, goal: Cell,
-             costs: TraversalCosts | None = None) -> Path | None:
+             costs: TraversalCosts | None = None, changed: tuple[int, int, int, int] | None = None) -> Path | None:
+        """The path from ``start`` to ``goal`` on ``tiles``, repairing the previous call's search.
+
+        ``changed`` (the ``accepts_changes`` hook): a block ``(r0, r1, c0, c1)`` of rows
+        ``r0:r1`` and columns ``c0:c1`` outside which ``tiles`` equals the previous call's
+        tiles; only that block is compared.  None: compare the whole map.
+        """
         try:
-            return self._plan(tiles, start, goal, costs)
+            return self._plan(tiles, start, goal, costs, changed)
         except IndexError:
             # A defect in the incremental state (see the module docstring): bounds are checked, so it
             # raises instead of corrupting memory, and the search starts over from scratch once.
             self._state = None
-            path = self._plan(tiles, start, goal, costs)
+            path = self._plan(tiles, start, goal, costs, None)
             if path is not None:
                 path.info["recovered"] = True
             return path
 
     def _plan(self, tiles: np.ndarray, start: Cell, goal: Cell,
-              costs: TraversalCosts | None = None) -> Path | None:
+              costs: TraversalCosts | None, changed: tuple[int, int, int, int] | None) -> Path | None:
         tiles = np.asarray(tiles)
-        if tiles.dtype != np.int64:
-            tiles = tiles.astype(np.int64)  # values kept: an out-of-range code stays out of range
         h, w = tiles.shape
         costs = costs or DEFAULT_COSTS
         rows, cols, width = _layout(h, w)
@@ -328,12 +365,18 @@ class DStarLitePlanner:
                    or _h_py(st["start"], s, width, self.connectivity) > SQRT2 + 1e-9)
         count = 0
         if not rebuilt:
-            count, ok = _sync(tiles, st["tiles"], table, st["cost"], st["changed"])
+            if changed is None:
+                count, ok = _sync(_int64(tiles), st["tiles"], table, st["cost"], st["changed"])
+            else:
+                r0, r1, c0, c1 = _block(changed, h, w)
+                block = np.ascontiguousarray(tiles[r0:r1, c0:c1], dtype=np.int64)
+                count, ok = _sync_box(block, r0, c0, w, st["tiles"], table, st["cost"], st["changed"])
             if not ok:
                 self._state = None
                 raise ValueError(BAD_CODES)
             rebuilt = count > self.rebuild_fraction * h * w
         if rebuilt:
+            tiles = _int64(tiles)
             count = 0  # a fresh search has nothing to repair (its change list is new, unfilled memory)
             cost = np.full((h + 2) * width, inf)
             if not gridsearch.fill_costs(tiles, table, cost):
@@ -380,6 +423,21 @@ class DStarLitePlanner:
         return Path(cells=[(rows[i], cols[i]) for i in flat.tolist()], cost=float(total),
                     info={"expansions": expansions, "episode_expansions": st["episode_expansions"],
                           "changed_cells": int(count), "rebuilt": bool(rebuilt)})
+
+
+def _int64(tiles: np.ndarray) -> np.ndarray:
+    # values kept: an out-of-range code stays out of range
+    return tiles if tiles.dtype == np.int64 else tiles.astype(np.int64)
+
+
+def _block(changed: Any, h: int, w: int) -> tuple[int, int, int, int]:
+    """A change hint ``(r0, r1, c0, c1)`` clipped to the map (row and column slices, ends exclusive)."""
+    try:
+        r0, r1, c0, c1 = (int(x) for x in changed)
+    except (TypeError, ValueError):
+        raise ValueError(f"changed must be None or a block (r0, r1, c0, c1) of ints, got {changed!r}") from None
+    r0, c0 = max(r0, 0), max(c0, 0)
+    return r0, max(r0, min(r1, h)), c0, max(c0, min(c1, w))
 
 
 def _h_py(a: int, b: int, width: int, connectivity: int) -> float:

@@ -152,10 +152,14 @@ HOOKS: dict[str, Any] = {
     "predict_batch": None,        # (views, rngs) -> list[MapHypothesis]
     "oracle": False,              # knows the world generator (a ceiling, not a competitor)
     "table2_outputs": None,       # (views, rng) -> the model's own Table 2 predictions (the GAN's)
+    "hypothesis_follows_evidence": False,  # its tiles change between steps only where the evidence changed
+                                  # (memory-only); lets the harness give change hints (prism_plan.changes)
     # planners
     "seed": None,                 # (seed) at every episode start, on the shared instance
     "for_episode": None,          # (seed) -> a per-episode instance (world models too)
     "uses_belief": False,         # plan(..., belief=MapHypothesis) at every step
+    "accepts_changes": False,     # plan(..., changed=(r0, r1, c0, c1) or None): the block outside which
+                                  # the map equals the previous call's (prism_plan.changes)
     "connectivities": (4,),       # the grid connectivities it accepts (4 and/or 8; policies too)
     "warm_up": None,              # () compile or load kernels before any timed call
     # policies

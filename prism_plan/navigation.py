@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from prism_plan import dynamics, lockstep, outcomes
+from prism_plan.changes import ChangeTracker
 from prism_plan.exploration import Explorer
 from prism_plan.interfaces import MapHypothesis, View, hook
 from prism_plan.maps.connectivity import bfs_moves
@@ -171,6 +172,13 @@ class Episode:
         # A memory-less ablation may declare that only the current view is evidence.
         self.observation_only = hook(world_model, "overlay_source", "memory") == "observation"
         self.uses_belief = kind == "planner" and bool(hook(decision, "uses_belief", False))
+        # Change hints (prism_plan.changes) for a planner that accepts them; exact only when the
+        # world model's hypothesis moves only where the evidence moves.
+        self.changes: ChangeTracker | None = None
+        if kind == "planner" and hook(decision, "accepts_changes", False):
+            exact = bool(hook(world_model, "hypothesis_follows_evidence", False)) and not self.stochastic
+            self.changes = ChangeTracker(world.tiles.shape, sensors.radius, exact=exact,
+                                         observation_only=self.observation_only)
         self.combined: np.ndarray | None = None
         # The combined map's goal cells as (count, first cell in row-major order), set by the
         # lockstep engine's batched overlay; None: found from the map (the sequential engine).
@@ -184,6 +192,8 @@ class Episode:
     # -- one step, in three parts: observe, interpret, move ------------------------------
     def observe(self) -> View:
         """Sense at the current cell, update memory, and return what the agent knows."""
+        if self.changes is not None:
+            self.changes.sensed(self.pos)
         obs = self._sensed.get(self.pos) if self._cache_views else None
         if obs is None:
             obs = sense(self.world.tiles, self.pos, self.sensors, self.noise_rng)
@@ -326,6 +336,8 @@ class Episode:
             kwargs["belief"] = overlay_belief(self.hypothesis, tiles, self._evidence)
         reason = None
         t0 = time.perf_counter()
+        if self.changes is not None:  # timed with the call: the hint is planning work
+            kwargs["changed"] = self.changes.take()
         try:
             with time_limit(self.nav.planner_time_limit_s):
                 answer = self.decision.plan(frozen, pos, goal, self.costs, **kwargs)
@@ -334,6 +346,8 @@ class Episode:
         except Exception as exc:  # a broken plug-in must not end the run
             answer, reason = None, f"{outcomes.Key.EXCEPTION}:{type(exc).__name__}"
         elapsed = time.perf_counter() - t0
+        if reason is not None and self.changes is not None:
+            self.changes.forget()  # its state may be half-updated: the next hint is None
         result.plan_time_s += elapsed
         if reason is None and elapsed > self.nav.planner_time_limit_s:
             reason = outcomes.Key.OVER_BUDGET

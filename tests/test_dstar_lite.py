@@ -17,13 +17,17 @@ from prism_plan.tiles import GOAL, UNKNOWN, WALL
 from prism_plan.worlds import generate_world
 
 
-def _episode(world, connectivity: int, radius: int, rng: np.random.Generator, flips: int = 0):
+def _episode(world, connectivity: int, radius: int, rng: np.random.Generator, flips: int = 0,
+             hinted: bool = False):
     """Walk D* Lite's path with the goal known and a square window revealed per step.
 
     ``flips`` random unknown cells per step are shown as walls for that step only (as a
     world model's changing hypothesis would), so costs rise and fall between calls.
+    ``hinted``: D* Lite is told the window as its change hint (``changed=``; only
+    without flips, where the window is all that changes).
     Yields (step, D* Lite path, A* path, map) at every step.
     """
+    assert not (hinted and flips)
     memory = np.full(world.tiles.shape, UNKNOWN, dtype=np.int64)
     memory[world.goal] = GOAL
     dstar = DStarLitePlanner(connectivity).for_episode(0)
@@ -38,7 +42,8 @@ def _episode(world, connectivity: int, radius: int, rng: np.random.Generator, fl
             unknown = np.argwhere(tiles == UNKNOWN)
             for cell in unknown[rng.permutation(len(unknown))[:flips]]:
                 tiles[tuple(cell)] = WALL
-        pd, pa = dstar.plan(tiles, pos, world.goal), astar.plan(tiles, pos, world.goal)
+        hint = {"changed": (window[0].start, window[0].stop, window[1].start, window[1].stop)} if hinted else {}
+        pd, pa = dstar.plan(tiles, pos, world.goal, **hint), astar.plan(tiles, pos, world.goal)
         yield step, pd, pa, tiles
         if pd is None:
             return
@@ -48,13 +53,14 @@ def _episode(world, connectivity: int, radius: int, rng: np.random.Generator, fl
 
 
 @pytest.mark.parametrize("connectivity", [4, 8], ids=["4-connected", "8-connected"])
-@pytest.mark.parametrize("flips", [0, 3], ids=["reveal-only", "changing-hypothesis"])
-def test_cost_equals_astar_at_every_step(connectivity: int, flips: int) -> None:
+@pytest.mark.parametrize(("flips", "hinted"), [(0, False), (0, True), (3, False)],
+                         ids=["reveal-only", "reveal-only-hinted", "changing-hypothesis"])
+def test_cost_equals_astar_at_every_step(connectivity: int, flips: int, hinted: bool) -> None:
     rng = np.random.default_rng(connectivity * 10 + flips)
     steps = repaired = 0
     for _ in range(100):
         world = generate_world(int(rng.choice([10, 16, 24])), float(rng.choice([0.5, 1.0])), rng)
-        for step, pd, pa, tiles in _episode(world, connectivity, radius=2, rng=rng, flips=flips):
+        for step, pd, pa, tiles in _episode(world, connectivity, radius=2, rng=rng, flips=flips, hinted=hinted):
             steps += 1
             assert (pd is None) == (pa is None), step
             if pd is None:

@@ -16,6 +16,8 @@ from prism_plan.interfaces import MapHypothesis, View
 class MemoryOnlyWorldModel:
     name = "memory"
     stochastic = False
+    #: The hypothesis is the memory: it changes only where sensing wrote (the harness may hint changes).
+    hypothesis_follows_evidence = True
 
     def predict(self, view: View, rng: np.random.Generator) -> MapHypothesis:
         return MapHypothesis(tiles=view.memory.copy())
