@@ -104,6 +104,12 @@ def _update_vertex(u, goal, start, km, width, kind, cost, g, rhs, k1, k2, inopen
                 x = _q(cv * lengths[k]) + g[v]
                 best = min(best, x)
         rhs[u] = best
+    return _queue(u, start, km, width, kind, g, rhs, k1, k2, inopen, heap, meta)
+
+
+@njit(cache=True, boundscheck=True, inline="always")
+def _queue(u, start, km, width, kind, g, rhs, k1, k2, inopen, heap, meta):
+    """UpdateVertex's second half: (re)queue ``u`` with its key if inconsistent, else drop it."""
     if g[u] != rhs[u]:
         m = min(g[u], rhs[u])
         key1 = m + _h(start, u, width, kind) + km
@@ -159,18 +165,41 @@ def _compute(goal, start, km, width, kind, cost, g, rhs, k1, k2, inopen, heap, m
             heap, meta[0] = heap_push(heap, meta[0], new1, m, u)
             continue
         meta[1] += 1
+        # The paper's optimised version (Figure 4): a predecessor's rhs changes only through u.
+        # rhs(p) = min over p's moves of c + g, and only g(u) changed: when g(u) falls, rhs(p) is the
+        # smaller of the two; when it rises, only a p whose rhs came through u is recomputed.  Keys,
+        # g and rhs are exact (the 2**-30 grid), so the test below is exact.
+        cu = cost[u]
         if g[u] > rhs[u]:
             g[u] = rhs[u]
+            gu = g[u]
+            if cu == INF:
+                continue  # nothing moves into a wall (the goal alone can be one, and then there is no path)
+            for k in range(moves):  # predecessors: every neighbour that may move into u
+                p = u - offsets[k]
+                if p == goal or cost[p] == INF:
+                    continue  # the goal's rhs is 0; a wall or the border has no moves out (rhs stays inf)
+                if side_a[k] != 0 and (cost[p + side_a[k]] == INF or cost[p + side_b[k]] == INF):
+                    continue
+                x = _q(cu * lengths[k]) + gu
+                if x < rhs[p]:
+                    rhs[p] = x
+                    heap = _queue(p, start, km, width, kind, g, rhs, k1, k2, inopen, heap, meta)
         else:
+            old = g[u]
             g[u] = INF
-            heap = _update_vertex(u, goal, start, km, width, kind, cost, g, rhs, k1, k2, inopen, heap, meta,
-                                  offsets, lengths, side_a, side_b)
-        for k in range(moves):  # predecessors: every neighbour that may move into u
-            p = u - offsets[k]
-            if cost[p] == INF and g[p] == INF:
-                continue  # border or a wall that never had a distance: nothing to repair
-            heap = _update_vertex(p, goal, start, km, width, kind, cost, g, rhs, k1, k2, inopen, heap, meta,
-                                  offsets, lengths, side_a, side_b)
+            heap = _queue(u, start, km, width, kind, g, rhs, k1, k2, inopen, heap, meta)  # rhs(u) is not g(u)'s
+            if cu == INF:
+                continue
+            for k in range(moves):
+                p = u - offsets[k]
+                if p == goal or cost[p] == INF:
+                    continue
+                if side_a[k] != 0 and (cost[p + side_a[k]] == INF or cost[p + side_b[k]] == INF):
+                    continue
+                if rhs[p] == _q(cu * lengths[k]) + old:
+                    heap = _update_vertex(p, goal, start, km, width, kind, cost, g, rhs, k1, k2, inopen, heap,
+                                          meta, offsets, lengths, side_a, side_b)
     return heap
 
 

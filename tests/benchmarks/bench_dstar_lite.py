@@ -4,7 +4,11 @@ Episodes: the goal is known, the map is not; the agent senses with the paper's
 sensor (radius 2, line of sight) into its memory and walks D* Lite's path, and
 A* replans on the same map at every position of that walk (in a second pass,
 so that the two do not evict each other's arrays from the caches); unknown
-cells are free (the freespace assumption).  Worlds: 64x64 from the paper's generator (randomness 1.0)
+cells are free (the freespace assumption).  D* Lite gets the harness's change hint
+(:class:`prism_plan.changes.ChangeTracker`: the sensed block since its last call)
+and its time per step includes the tracker's work; a third pass runs D* Lite
+without hints (it compares the whole map itself), for reference.
+Worlds: 64x64 from the paper's generator (randomness 1.0)
 and a 512x512 rooms map (:func:`prism_plan.maps.synthetic.rooms_map`) with
 start and goal far apart in its largest component.  Per step: both path costs
 (must agree to 1e-9), node expansions, and ``plan()`` wall and CPU time (mean
@@ -30,6 +34,7 @@ import pytest
 
 from planners.astar import AStarPlanner
 from planners.dstar_lite import DStarLitePlanner
+from prism_plan.changes import ChangeTracker
 from prism_plan.maps.synthetic import largest_component, rooms_map
 from prism_plan.memory import Memory
 from prism_plan.navigation import run_episode
@@ -76,6 +81,7 @@ def episode(world: World, connectivity: int, max_steps: int) -> list[dict]:
     from the caches between its calls (each runs as it would alone).
     """
     dstar = DStarLitePlanner(connectivity).for_episode(0)
+    tracker = ChangeTracker(world.tiles.shape, SensorConfig().radius, exact=True, observation_only=False)
     positions, rows = [world.start], []
 
     def walk():
@@ -84,25 +90,36 @@ def episode(world: World, connectivity: int, max_steps: int) -> list[dict]:
 
     for pos, tiles in _maps(world, walk()):
         c0, t0 = time.process_time(), time.perf_counter()
-        path = dstar.plan(tiles, pos, world.goal)
+        tracker.sensed(pos)  # the harness's hint work (in Episode.observe and before plan), timed with it
+        path = dstar.plan(tiles, pos, world.goal, changed=tracker.take())
         rows.append({"dstar_cost": path.cost, "dstar_exp": path.info["expansions"],
                      "dstar_s": time.perf_counter() - t0, "dstar_cpu": time.process_time() - c0})
         if path.cells[1] == world.goal:
             break
         positions.append(path.cells[1])
+    unhinted = DStarLitePlanner(connectivity).for_episode(0)
+    for row, (pos, tiles) in zip(rows, _maps(world, positions)):
+        t0 = time.perf_counter()
+        path = unhinted.plan(tiles, pos, world.goal)
+        row.update(nohint_cost=path.cost, nohint_s=time.perf_counter() - t0)
     astar = AStarPlanner(connectivity)
     for row, (pos, tiles) in zip(rows, _maps(world, positions)):
         c0, t0 = time.process_time(), time.perf_counter()
         path = astar.plan(tiles, pos, world.goal)
         row.update(astar_cost=path.cost, astar_exp=path.info["expansions"], astar_s=time.perf_counter() - t0,
                    astar_cpu=time.process_time() - c0)
+    for i, row in enumerate(rows):
+        row["first"] = i == 0
     return rows
 
 
 def compare(kind: str, episodes: int, connectivity: int) -> dict:
     episode(worlds(kind, 1, seed=99)[0], connectivity, 50)  # untimed: first calls of this shape
     rows = [r for w in worlds(kind, episodes) for r in episode(w, connectivity, 20000)]
-    agree = all(abs(r["dstar_cost"] - r["astar_cost"]) <= 1e-9 * max(1.0, r["astar_cost"]) for r in rows)
+    agree = all(abs(r[k] - r["astar_cost"]) <= 1e-9 * max(1.0, r["astar_cost"])
+                for r in rows for k in ("dstar_cost", "nohint_cost"))
+    first = [r for r in rows if r["first"]]
+    later = [r for r in rows if not r["first"]]
     d_exp, a_exp = sum(r["dstar_exp"] for r in rows), sum(r["astar_exp"] for r in rows)
     d_s, a_s = sum(r["dstar_s"] for r in rows), sum(r["astar_s"] for r in rows)
     d_med, a_med = (float(np.median([r[k] for r in rows])) for k in ("dstar_s", "astar_s"))
@@ -115,7 +132,16 @@ def compare(kind: str, episodes: int, connectivity: int) -> dict:
             "time_ratio": a_s / d_s,
             # Robust to the machine's other load: the median step, and CPU time (descheduled time excluded).
             "astar_median_ms": a_med * 1e3, "dstar_median_ms": d_med * 1e3, "median_time_ratio": a_med / d_med,
-            "cpu_time_ratio": a_cpu / d_cpu}
+            "cpu_time_ratio": a_cpu / d_cpu,
+            "dstar_unhinted_ms_per_step": sum(r["nohint_s"] for r in rows) / len(rows) * 1e3,
+            "unhinted_time_ratio": a_s / sum(r["nohint_s"] for r in rows),
+            # Where D* Lite's expansions go: the first call of an episode is a full backward search.
+            "dstar_first_call_expansions": sum(r["dstar_exp"] for r in first) / len(first),
+            "astar_first_call_expansions": sum(r["astar_exp"] for r in first) / len(first),
+            "expansion_ratio_after_first_call": sum(r["astar_exp"] for r in later)
+            / max(sum(r["dstar_exp"] for r in later), 1),
+            "time_ratio_after_first_call": sum(r["astar_s"] for r in later) / sum(r["dstar_s"] for r in later),
+            "dstar_first_call_ms": sum(r["dstar_s"] for r in first) / len(first) * 1e3}
 
 
 def loop_step_time(planner_cls, count: int = 10) -> dict:
@@ -142,7 +168,8 @@ def test_dstar_lite_beats_replanning_astar_at_512(connectivity: int) -> None:
     row = compare("512x512", 3, connectivity)
     print(row)
     assert row["costs_equal_every_step"]
-    assert row["expansion_ratio"] >= 5 and row["median_time_ratio"] >= 2
+    assert row["time_ratio"] >= 2 and row["median_time_ratio"] >= 2  # the hint's work included
+    assert row["expansion_ratio"] >= 5  # 4-connected misses it: see the README (the first call's ties)
 
 
 @pytest.mark.benchmark
