@@ -55,6 +55,12 @@ def _cost_table(costs: TraversalCosts) -> np.ndarray:
     return np.array([costs.unknown, costs.empty, inf, costs.slippery, costs.goal])
 
 
+@cache
+def _int_cost_table(costs: TraversalCosts) -> np.ndarray:
+    """:func:`_cost_table` as int32 for the packed kernel (whole-number costs), walls -1."""
+    return np.array([costs.unknown, costs.empty, -1, costs.slippery, costs.goal], np.int32)
+
+
 #: Largest cost sum the byte fast path handles: walls are 255, so every real path must cost less.
 _BYTE_WALL = 255
 
@@ -218,6 +224,14 @@ def kernels():
     return gridsearch
 
 
+@cache
+def packed_kernel():
+    """:mod:`planners.gridpacked` (the packed-key kernel), imported on first use like :func:`kernels`."""
+    from planners import gridpacked
+
+    return gridpacked
+
+
 def warm_up() -> None:
     """Compile (or load from numba's cache) every A* kernel now, so no timed call pays for it.
 
@@ -229,14 +243,16 @@ def warm_up() -> None:
         return
     _WARM.append(True)
     for connectivity in (4, 8):
-        AStarPlanner(connectivity).plan(np.zeros((21, 21), dtype=np.int64), (0, 0), (20, 20))
-        AStarPlanner(connectivity).plan(np.zeros((21, 21), dtype=np.int64), (0, 0), (20, 20),
-                                        TraversalCosts(slippery=2.5))
+        for writeable in (True, False):  # the harness hands planners read-only maps: their own signature
+            tiles = np.zeros((21, 21), dtype=np.int64)
+            tiles.flags.writeable = writeable
+            AStarPlanner(connectivity).plan(tiles, (0, 0), (20, 20))
+            AStarPlanner(connectivity).plan(tiles, (0, 0), (20, 20), TraversalCosts(slippery=2.5))
 
 
 @lru_cache(maxsize=256)
 def _packed_bits(costs: TraversalCosts, h: int, w: int) -> tuple[int, int] | None:
-    """(vbits, hbits) of :func:`gridsearch.astar_packed`'s key, or None when it cannot be used.
+    """(vbits, hbits) of :func:`planners.gridpacked.astar_packed`'s key, or None when it cannot be used.
 
     Needs whole-number entry costs and every f of the padded grid (at most every
     cell's cost plus the largest heuristic) below ``2 ** (63 - vbits - hbits)``.
@@ -247,7 +263,9 @@ def _packed_bits(costs: TraversalCosts, h: int, w: int) -> tuple[int, int] | Non
     n = (h + 2) * (w + 2)
     vbits, hbits = n.bit_length(), (h + w + 4).bit_length()
     worst = int(max(values)) * n + h + w + 4
-    return (vbits, hbits) if worst.bit_length() <= 62 - vbits - hbits else None
+    if min(values) < 0 or worst.bit_length() > min(62 - vbits - hbits, 31):  # every g in 31 bits too
+        return None
+    return vbits, hbits
 
 
 @cache
@@ -355,26 +373,29 @@ class AStarPlanner:
         cost = ws.cost
         if tiles.dtype != np.int64:
             tiles = tiles.astype(np.int64)  # values kept: an out-of-range code stays out of range
-        if not gridsearch.fill_costs(tiles, _cost_table(costs), cost):
-            raise ValueError(BAD_CODES)
         s = (start[0] + 1) * width + start[1] + 1
         g = (goal[0] + 1) * width + goal[1] + 1
-        if cost[g] == inf or cost[s] == inf:
-            return None
-        moves = _moves(width, self.connectivity, self._diagonal_length)
         unit = self.connectivity == 4 or self._diagonal_length == 1.0
         bits = _packed_bits(costs, h, w) if unit and self.heuristic_weight in (0.0, 1.0) else None
         if bits is not None:
-            offsets, drs, dcs, _, side_a, side_b = moves
-            flat, total, expansions, ws.keys = gridsearch.astar_packed(
-                cost, width, s, g, offsets, drs, dcs, side_a, side_b, self._corner_cutting,
-                self.connectivity == 4, self.heuristic_weight, *bits, ws.g, ws.came, ws.mark, ws.keys,
-                ws.next_stamp())
+            icost = ws.icost
+            if not gridsearch.fill_int_costs(tiles, _int_cost_table(costs), icost):
+                raise ValueError(BAD_CODES)
+            if icost[g] < 0 or icost[s] < 0:
+                return None
+            flat, total, expansions, ws.keys = packed_kernel().astar_packed(
+                icost, width, s, g, self.connectivity == 8, self._corner_cutting, self.connectivity == 4,
+                self.heuristic_weight, *bits, ws.state, ws.came, ws.keys, ws.next_stamp())
         else:
+            if not gridsearch.fill_costs(tiles, _cost_table(costs), cost):
+                raise ValueError(BAD_CODES)
+            if cost[g] == inf or cost[s] == inf:
+                return None
             if self.connectivity == 4:
                 kind = gridsearch.MANHATTAN
             else:
                 kind = gridsearch.OCTILE if self._diagonal_length == SQRT2 else gridsearch.CHEBYSHEV
+            moves = _moves(width, self.connectivity, self._diagonal_length)
             flat, total, expansions, ws.heap = gridsearch.astar(
                 cost, width, s, g, *moves, self._corner_cutting, kind, self.heuristic_weight,
                 ws.g, ws.came, ws.mark, ws.heap, ws.next_stamp())

@@ -126,11 +126,15 @@ class Workspace:
         self.mark = np.zeros(n, np.int32)
         self.heap = np.empty(3 * 1024)
         self.keys = np.empty(1024, np.int64)
+        #: :func:`planners.gridpacked.astar_packed`'s buffers: int32 entry costs (walls and border -1), ``mark << 32 | g``.
+        self.icost = np.full(n, -1, np.int32)
+        self.state = np.zeros(n, np.int64)
         self.stamp = 0
 
     def next_stamp(self) -> int:
         if self.stamp >= 2**30 - 1:  # 2 * stamp + 1 must fit int32
             self.mark[:] = 0
+            self.state[:] = 0
             self.stamp = 0
         self.stamp += 1
         return self.stamp
@@ -189,92 +193,19 @@ def astar(cost, width, start, goal, offsets, drs, dcs, lengths, side_a, side_b, 
 
 
 @njit(cache=True)
-def astar_packed(cost, width, start, goal, offsets, drs, dcs, side_a, side_b, corner_cut, manhattan, weight,
-                 vbits, hbits, g, came, mark, keys, stamp):
-    """:func:`astar` for whole-number costs and unit-length moves: one int64 key per 4-ary heap entry.
-
-    The key ``f << (hbits + vbits) | h << vbits | v`` orders entries exactly
-    like ``(f, h, v)``, so this returns what :func:`astar` returns, faster.
-    The caller guarantees that costs, ``weight`` (0 or 1) and every f fit the
-    bits.  ``manhattan`` False is Chebyshev (diagonals of length 1).
-    """
-    reached = 2 * stamp
-    done = reached + 1
-    vmask = (np.int64(1) << vbits) - 1
-    fshift = hbits + vbits
-    iweight = np.int64(weight)
-    gr = goal // width
-    gc = goal - gr * width
-    g[start] = 0.0
-    mark[start] = reached
-    keys[0] = start
-    size = 1
-    moves = offsets.shape[0]
-    expansions = 0
-    while size > 0:
-        u = keys[0] & vmask
-        size -= 1
-        if size > 0:  # sift the last entry down from the root
-            x = keys[size]
-            i = 0
-            while True:
-                c = 4 * i + 1
-                if c >= size:
-                    break
-                m = c
-                km = keys[c]
-                last = min(c + 4, size)
-                for j in range(c + 1, last):
-                    kj = keys[j]
-                    if kj < km:
-                        km = kj
-                        m = j
-                if km >= x:
-                    break
-                keys[i] = km
-                i = m
-            keys[i] = x
-        if u == goal:
-            return walk_back(came, start, goal), g[goal], expansions, keys
-        if mark[u] == done:
-            continue
-        mark[u] = done
-        expansions += 1
-        gu = g[u]
-        ur = u // width
-        uc = u - ur * width
-        for k in range(moves):
-            v = u + offsets[k]
-            cv = cost[v]
-            if cv == INF:
-                continue
-            if side_a[k] != 0 and not corner_cut and (cost[u + side_a[k]] == INF or cost[u + side_b[k]] == INF):
-                continue
-            ng = gu + cv
-            if mark[v] < reached:
-                mark[v] = reached
-            elif ng >= g[v]:
-                continue
-            g[v] = ng
-            came[v] = u
-            dr = abs(ur + drs[k] - gr)
-            dc = abs(uc + dcs[k] - gc)
-            hv = iweight * (dr + dc if manhattan else max(dr, dc))
-            x = ((np.int64(ng) + hv) << fshift) | (hv << vbits) | v
-            if size == keys.shape[0]:
-                grown = np.empty(2 * size, np.int64)
-                grown[:size] = keys
-                keys = grown
-            i = size
-            size += 1
-            while i > 0:
-                parent = (i - 1) >> 2
-                if keys[parent] <= x:
-                    break
-                keys[i] = keys[parent]
-                i = parent
-            keys[i] = x
-    return np.empty(0, np.int64), INF, expansions, keys
+def fill_int_costs(tiles, table, cost):
+    """:func:`fill_costs` into an int32 buffer for :func:`planners.gridpacked.astar_packed`: ``table`` int32 by code + 1,
+    walls -1.  The border of ``cost`` must already be -1.  Returns False at a code outside -1..3."""
+    h, w = tiles.shape
+    width = w + 2
+    for r in range(h):
+        base = (r + 1) * width + 1
+        for c in range(w):
+            code = tiles[r, c] + 1
+            if code < 0 or code > 4:
+                return False
+            cost[base + c] = table[code]
+    return True
 
 
 @njit(cache=True)

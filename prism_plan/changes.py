@@ -34,7 +34,7 @@ Block = tuple[int, int, int, int]
 
 def sensed_block(pos: Cell, radius: float, shape: tuple[int, int]) -> Block:
     """The block holding every cell the sensor can see from ``pos`` (a disc of Euclidean ``radius``)."""
-    reach = int(math.floor(radius))
+    reach = math.floor(radius)
     r, c = pos
     h, w = shape
     return max(r - reach, 0), min(r + reach + 1, h), max(c - reach, 0), min(c + reach + 1, w)

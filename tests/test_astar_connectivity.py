@@ -107,6 +107,41 @@ def test_compiled_kernel_returns_the_python_reference_path(costs: TraversalCosts
         assert path.cost == total
 
 
+@pytest.mark.parametrize(("connectivity", "diagonal", "corner_cut", "weight"),
+                         [(4, 1.0, False, 1.0), (4, 1.0, False, 0.0), (8, 1.0, False, 1.0), (8, 1.0, True, 1.0),
+                          (8, 1.0, True, 0.0)],
+                         ids=["4-connected", "4-connected-dijkstra", "8-unit-diagonal", "8-unit-corner-cutting",
+                              "8-unit-corner-cutting-dijkstra"])
+def test_packed_kernel_returns_the_float_kernels_path(connectivity, diagonal, corner_cut, weight) -> None:
+    """The written-out packed kernel (planners.gridpacked) against the table-driven float kernel: the
+    same path, cost and expansions on 48x48 maps with walls, slippery and unknown cells."""
+    from planners import gridsearch
+    from planners.astar import _cost_table, _moves
+
+    class Rules(AStarPlanner):
+        _diagonal_length = diagonal
+        _corner_cutting = corner_cut
+        heuristic_weight = weight
+
+    planner = Rules(connectivity)
+    kind = gridsearch.MANHATTAN if connectivity == 4 else gridsearch.CHEBYSHEV
+    costs = TraversalCosts()
+    for tiles, start, goal in _worlds(48, 12, seed=connectivity + int(corner_cut)):
+        got = planner.plan(tiles, start, goal, costs)
+        h, w = tiles.shape
+        rows, cols, width = _layout(h, w)
+        ws = gridsearch.Workspace((h + 2) * width)
+        assert gridsearch.fill_costs(tiles, _cost_table(costs), ws.cost)
+        s, g = (start[0] + 1) * width + start[1] + 1, (goal[0] + 1) * width + goal[1] + 1
+        flat, total, expansions, _ = gridsearch.astar(ws.cost, width, s, g, *_moves(width, connectivity, diagonal),
+                                                      corner_cut, kind, weight, ws.g, ws.came, ws.mark, ws.heap, 1)
+        if not len(flat):
+            assert got is None
+            continue
+        assert got.cells == [(rows[i], cols[i]) for i in flat.tolist()]
+        assert (got.cost, got.info["expansions"]) == (total, expansions)
+
+
 @pytest.mark.parametrize("code", [7, -2, 256], ids=["code-7", "code-minus-2", "code-256"])
 @pytest.mark.parametrize("size", [10, 30], ids=["10x10", "30x30"])
 @pytest.mark.parametrize("connectivity", [4, 8], ids=["4-connected", "8-connected"])

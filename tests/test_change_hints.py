@@ -125,7 +125,7 @@ def test_hints_are_supersets_of_the_changes(case: str, engine: str, connectivity
     sensors = SensorConfig(noise_sd=0.4) if "noisy" in case else SensorConfig(radius=float(rng.choice([1.5, 2.0])))
     log = {"none": 0, "hinted": 0, "area": 0, "wrong": []}
     planner = _Checker(log, connectivity, fail_every=5)
-    kwargs = dict(navigation=NavigationConfig(max_steps=60), sensors=sensors, connectivity=connectivity)
+    kwargs = {"navigation": NavigationConfig(max_steps=60), "sensors": sensors, "connectivity": connectivity}
     seeds = list(range(len(worlds)))
     if engine == "lockstep":
         run_episodes(worlds, make_model(goals), planner, seeds, **kwargs)
