@@ -140,6 +140,17 @@ def search_small(cost: list[int], nbrs: tuple[tuple[int, ...], ...], htab: list[
     return None
 
 
+def cells_of(flat: np.ndarray, width: int) -> list[Cell]:
+    """The (row, col) cells of flat indices of a padded grid ``width`` wide.
+
+    Computed, not looked up in :func:`_layout`'s lists: on large maps those lists' entries are
+    scattered in memory, and after the harness's full-map arrays have evicted them from the caches
+    the look-ups cost more than a 512x512 D* Lite repair.
+    """
+    rows, cols = np.divmod(flat, width)
+    return list(zip((rows - 1).tolist(), (cols - 1).tolist()))
+
+
 class _PaddedGrid:
     """A reusable (h+2)×(w+2) tile-code buffer (code + 1) whose border is wall."""
 
@@ -366,7 +377,7 @@ class AStarPlanner:
     def _compiled(self, tiles: np.ndarray, start: Cell, goal: Cell, costs: TraversalCosts) -> Path | None:
         gridsearch = kernels()
         h, w = tiles.shape
-        rows, cols, width = _layout(h, w)
+        width = w + 2
         ws = self._workspaces.get((h, w))
         if ws is None:
             ws = self._workspaces[(h, w)] = gridsearch.Workspace((h + 2) * width)
@@ -401,7 +412,7 @@ class AStarPlanner:
                 ws.g, ws.came, ws.mark, ws.heap, ws.next_stamp())
         if not len(flat):
             return None
-        return Path(cells=[(rows[i], cols[i]) for i in flat.tolist()], cost=float(total),
+        return Path(cells=cells_of(flat, width), cost=float(total),
                     info={"expansions": int(expansions)})
 
 

@@ -2,10 +2,13 @@
 
 The planner searches backward from the goal and keeps its search (g, rhs and
 the priority queue) from one call to the next.  Each call it compares the
-overlaid map with the previous call's, applies the changed cells' entry costs
-and repairs only the vertices whose outgoing moves changed (a changed cell and
-its neighbours), then runs ``ComputeShortestPath`` of the paper's basic version
-(Figure 3, with the key modifier ``km`` for the moving start).  Unknown cells
+overlaid map with the previous call's (only inside the block the harness's change
+hint names, ``changed=``, when it gives one: see :mod:`prism_plan.changes`),
+applies the changed cells' entry costs and repairs only the vertices whose
+outgoing moves changed (a changed cell and its neighbours), then runs
+``ComputeShortestPath`` (the paper's Figure 3 with the key modifier ``km`` for
+the moving start, its predecessor updates as in the optimised Figure 4).  A
+repairing call is one compiled call (:func:`_advance`).  Unknown cells
 are planned through at their entry cost (the freespace assumption; the paper's
 A* does the same).  The path returned follows, from the start, the move that
 minimises ``c(s, s') + g(s')``, which the paper shows is a shortest path.
@@ -52,7 +55,7 @@ import numpy as np
 from numba import njit
 
 from planners import gridsearch
-from planners.astar import BAD_CODES, _cost_table, _layout, _moves
+from planners.astar import BAD_CODES, _cost_table, _moves, cells_of
 from planners.gridsearch import INF, MANHATTAN, heap_pop, heap_push
 from prism_plan.maps.connectivity import SQRT2, check_connectivity
 from prism_plan.paths import Path
@@ -204,39 +207,15 @@ def _compute(goal, start, km, width, kind, cost, g, rhs, k1, k2, inopen, heap, m
 
 
 @njit(cache=True)
-def _sync(tiles, previous, table, cost, changed):
-    """Diff ``tiles`` against the previous call's codes: write each changed cell's code and entry cost,
-    list its padded index in ``changed``; returns (count, ok).  ``ok`` False: a code outside -1..3.
-
-    The one full-map pass of a call, so it runs without per-access bounds checks: the sizes are
-    checked once here instead (every index below is inside them), and a size that does not fit
-    raises IndexError, which restarts the search like any other defect of the kept state.
-    """
-    h, w = tiles.shape
-    width = w + 2
-    if (previous.shape[0] != h * w or changed.shape[0] < h * w or cost.shape[0] != (h + 2) * width
-            or table.shape[0] != 5):
-        raise IndexError("D* Lite: kept arrays do not fit the map")
-    count = 0
-    for r in range(h):
-        for c in range(w):
-            code = tiles[r, c]
-            i = r * w + c
-            if code != previous[i]:
-                if code < -1 or code > 3:
-                    return count, False
-                previous[i] = code
-                p = (r + 1) * width + c + 1
-                cost[p] = table[code + 1]
-                changed[count] = p
-                count += 1
-    return count, True
-
-
-@njit(cache=True)
 def _sync_box(block, r0, c0, w, previous, table, cost, changed):
-    """:func:`_sync` on one block of the map only: ``block`` is ``tiles[r0:r0+bh, c0:c0+bw]`` of a map
-    ``w`` wide, the cells a change hint names (the rest cannot differ from the previous call's)."""
+    """Diff ``block`` = ``tiles[r0:r0+bh, c0:c0+bw]`` of a map ``w`` wide (the whole map, or the block a
+    change hint names) against the previous call's codes: write each changed cell's code and entry
+    cost, list its padded index in ``changed``; returns (count, ok).  ``ok`` False: a code outside -1..3.
+
+    A full-map pass without per-access bounds checks: the sizes are checked once here instead (every
+    index below is inside them), and a size that does not fit raises IndexError, which restarts the
+    search like any other defect of the kept state.
+    """
     bh, bw = block.shape
     width = w + 2
     if (r0 < 0 or c0 < 0 or c0 + bw > w or (r0 + bh) * w > previous.shape[0] or changed.shape[0] < bh * bw
@@ -304,6 +283,39 @@ def _extract(start, goal, cost, g, offsets, lengths, side_a, side_b):
         total += step
         u = nxt
     return path[:count], total
+
+
+#: :func:`_advance`'s outcomes.
+_OK, _NO_PATH, _BAD_CODE, _REBUILD, _WALLED, _NO_CONVERGENCE, _STUCK = range(7)
+
+
+@njit(cache=True)
+def _advance(block, r0, c0, w, limit, previous, table, changed, goal, start, km, width, kind, cost, g, rhs, k1, k2,
+             inopen, heap, meta, offsets, lengths, side_a, side_b):
+    """One repairing call in one compiled call (its parts would each pay the dispatch): sync the
+    block, repair, ComputeShortestPath, extract.  Returns (outcome, changed count, heap, flat path,
+    cost); outcome :data:`_REBUILD` (more than ``limit`` cells changed) and :data:`_WALLED` (start or
+    goal is a wall) stop after the sync, the others are the planner's answer or error."""
+    empty = np.empty(0, np.int64)
+    count, ok = _sync_box(block, r0, c0, w, previous, table, cost, changed)
+    if not ok:
+        return _BAD_CODE, count, heap, empty, INF
+    if count > limit:
+        return _REBUILD, count, heap, empty, INF
+    if cost[start] == INF or cost[goal] == INF:
+        return _WALLED, count, heap, empty, INF
+    meta[1] = 0
+    if count:
+        heap = _repair(changed[:count], goal, start, km, width, kind, cost, g, rhs, k1, k2, inopen, heap, meta,
+                       offsets, lengths, side_a, side_b)
+    heap = _compute(goal, start, km, width, kind, cost, g, rhs, k1, k2, inopen, heap, meta,
+                    offsets, lengths, side_a, side_b)
+    if meta[2]:
+        return _NO_CONVERGENCE, count, heap, empty, INF
+    if g[start] == INF:
+        return _NO_PATH, count, heap, empty, INF
+    flat, total = _extract(start, goal, cost, g, offsets, lengths, side_a, side_b)
+    return (_OK if len(flat) else _STUCK), count, heap, flat, total
 
 
 _WARM: list[bool] = []
@@ -384,7 +396,7 @@ class DStarLitePlanner:
         tiles = np.asarray(tiles)
         h, w = tiles.shape
         costs = costs or DEFAULT_COSTS
-        rows, cols, width = _layout(h, w)
+        width = w + 2
         table = _cost_table(costs)
         s = (start[0] + 1) * width + start[1] + 1
         t = (goal[0] + 1) * width + goal[1] + 1
@@ -392,64 +404,73 @@ class DStarLitePlanner:
         st = self._state
         rebuilt = (st is None or st["shape"] != (h, w) or st["goal"] != t or st["costs"] != costs
                    or _h_py(st["start"], s, width, self.connectivity) > SQRT2 + 1e-9)
-        count = 0
         if not rebuilt:
             if changed is None:
-                count, ok = _sync(_int64(tiles), st["tiles"], table, st["cost"], st["changed"])
+                block, r0, c0 = _int64(tiles), 0, 0
             else:
                 r0, r1, c0, c1 = _block(changed, h, w)
                 block = np.ascontiguousarray(tiles[r0:r1, c0:c1], dtype=np.int64)
-                count, ok = _sync_box(block, r0, c0, w, st["tiles"], table, st["cost"], st["changed"])
-            if not ok:
-                self._state = None
-                raise ValueError(BAD_CODES)
-            rebuilt = count > self.rebuild_fraction * h * w
-        if rebuilt:
-            tiles = _int64(tiles)
-            count = 0  # a fresh search has nothing to repair (its change list is new, unfilled memory)
-            cost = np.full((h + 2) * width, inf)
-            if not gridsearch.fill_costs(tiles, table, cost):
-                self._state = None
-                raise ValueError(BAD_CODES)
-            n = cost.shape[0]
-            st = self._state = {
-                "shape": (h, w), "goal": t, "costs": costs, "start": s, "km": 0.0, "cost": cost,
-                "tiles": tiles.astype(np.int8).ravel(), "changed": np.empty(h * w, np.int64),
-                "g": np.full(n, inf), "rhs": np.full(n, inf), "k1": np.zeros(n), "k2": np.zeros(n),
-                "inopen": np.zeros(n, np.bool_), "heap": np.empty(3 * 1024), "meta": np.zeros(3, np.int64),
-                "episode_expansions": 0,
-            }
-            if cost[s] == inf or cost[t] == inf:
-                self._state = None
-                return None
-            st["rhs"][t] = 0.0
-            st["heap"] = _update_vertex(t, t, s, 0.0, width, self._kind, cost, st["g"], st["rhs"], st["k1"],
-                                        st["k2"], st["inopen"], st["heap"], st["meta"], offsets, lengths,
-                                        side_a, side_b)
-        else:
-            if st["cost"][s] == inf or st["cost"][t] == inf:
-                self._state = None  # start or goal became a wall: no path, and the next call starts over
-                return None
-            st["km"] += _h_py(st["start"], s, width, self.connectivity)
-            st["start"] = s
-        args = (t, s, st["km"], width, self._kind, st["cost"], st["g"], st["rhs"], st["k1"], st["k2"],
-                st["inopen"])
+            km = st["km"] + _h_py(st["start"], s, width, self.connectivity)
+            outcome, count, st["heap"], flat, total = _advance(
+                block, r0, c0, w, self.rebuild_fraction * h * w, st["tiles"], table, st["changed"], t, s, km,
+                width, self._kind, st["cost"], st["g"], st["rhs"], st["k1"], st["k2"], st["inopen"], st["heap"],
+                st["meta"], offsets, lengths, side_a, side_b)
+            if outcome != _REBUILD:
+                return self._answer(outcome, km, s, width, flat, total, count)
+        # A fresh search (the first call, a surprise, or too many changed cells at once).
+        tiles = _int64(tiles)
+        cost = np.full((h + 2) * width, inf)
+        if not gridsearch.fill_costs(tiles, table, cost):
+            self._state = None
+            raise ValueError(BAD_CODES)
+        n = cost.shape[0]
+        st = self._state = {
+            "shape": (h, w), "goal": t, "costs": costs, "start": s, "km": 0.0, "cost": cost,
+            "tiles": tiles.astype(np.int8).ravel(), "changed": np.empty(h * w, np.int64),
+            "g": np.full(n, inf), "rhs": np.full(n, inf), "k1": np.zeros(n), "k2": np.zeros(n),
+            "inopen": np.zeros(n, np.bool_), "heap": np.empty(3 * 1024), "meta": np.zeros(3, np.int64),
+            "episode_expansions": 0,
+        }
+        if cost[s] == inf or cost[t] == inf:
+            self._state = None
+            return None
+        st["rhs"][t] = 0.0
+        st["heap"] = _update_vertex(t, t, s, 0.0, width, self._kind, cost, st["g"], st["rhs"], st["k1"],
+                                    st["k2"], st["inopen"], st["heap"], st["meta"], offsets, lengths,
+                                    side_a, side_b)
+        args = (t, s, 0.0, width, self._kind, st["cost"], st["g"], st["rhs"], st["k1"], st["k2"], st["inopen"])
         st["meta"][1] = 0
-        if count:
-            st["heap"] = _repair(st["changed"][:count], *args, st["heap"], st["meta"], offsets, lengths, side_a,
-                                 side_b)
         st["heap"] = _compute(*args, st["heap"], st["meta"], offsets, lengths, side_a, side_b)
         if st["meta"][2]:
+            outcome = _NO_CONVERGENCE
+        elif st["g"][s] == inf:
+            outcome, flat, total = _NO_PATH, None, inf
+        else:
+            flat, total = _extract(s, t, st["cost"], st["g"], offsets, lengths, side_a, side_b)
+            outcome = _OK if len(flat) else _STUCK
+        return self._answer(outcome, 0.0, s, width, flat, total, 0, rebuilt=True)
+
+    def _answer(self, outcome: int, km: float, s: int, width: int, flat: Any, total: float, count: int,
+                rebuilt: bool = False) -> Path | None:
+        """The call's result from its search outcome; keeps the moved start and key modifier on success."""
+        st = self._state
+        if outcome == _BAD_CODE:
+            self._state = None
+            raise ValueError(BAD_CODES)
+        if outcome == _WALLED:
+            self._state = None  # start or goal became a wall: no path, and the next call starts over
+            return None
+        if outcome == _NO_CONVERGENCE:
             self._state = None  # the next call starts over from scratch
             raise RuntimeError("D* Lite: the search did not converge within its iteration cap; state reset")
+        st["km"], st["start"] = km, s
         expansions = int(st["meta"][1])
         st["episode_expansions"] += expansions
-        if st["g"][s] == inf:
+        if outcome == _NO_PATH:
             return None
-        flat, total = _extract(s, t, st["cost"], st["g"], offsets, lengths, side_a, side_b)
-        if not len(flat):
+        if outcome == _STUCK:
             raise RuntimeError("D* Lite: the path extraction got stuck (inconsistent search state)")
-        return Path(cells=[(rows[i], cols[i]) for i in flat.tolist()], cost=float(total),
+        return Path(cells=cells_of(flat, width), cost=float(total),
                     info={"expansions": expansions, "episode_expansions": st["episode_expansions"],
                           "changed_cells": int(count), "rebuilt": bool(rebuilt)})
 
