@@ -114,7 +114,11 @@ class WorldModel(Protocol):
     Optional: ``predict_batch(views, rngs) -> list[MapHypothesis]``, called by
     the lockstep engine once per step for all live episodes of a unit; entry
     ``i`` must equal ``predict(views[i], rngs[i])`` up to float rounding and
-    draw from ``rngs[i]`` exactly as ``predict`` would.
+    draw from ``rngs[i]`` exactly as ``predict`` would.  A stochastic model whose
+    ``predict_batch`` finishes each entry's draws before the next entry's (so a
+    generator given k times in a row ends as after k ``predict`` calls) may say
+    so with ``draws_in_order = True``: the engine then asks for a step's
+    backtrack resamples in the step's one call.
     """
 
     def predict(self, view: View, rng: np.random.Generator) -> MapHypothesis: ...
@@ -150,6 +154,8 @@ HOOKS: dict[str, Any] = {
     "stochastic": False,          # redraw on a backtrack (the paper's resampling)
     "overlay_source": "memory",   # "observation": only the current view is evidence
     "predict_batch": None,        # (views, rngs) -> list[MapHypothesis]
+    "draws_in_order": False,      # predict_batch draws entry by entry in list order (a generator
+                                  # repeated k times = k predict calls): resamples join the step's call
     "oracle": False,              # knows the world generator (a ceiling, not a competitor)
     "table2_outputs": None,       # (views, rng) -> the model's own Table 2 predictions (the GAN's)
     # planners

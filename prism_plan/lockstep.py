@@ -6,7 +6,10 @@ single-episode method of :class:`~prism_plan.navigation.Episode` does, and
 gives the same values: the overlay of the hypothesis on the evidence and the
 goal cells (:meth:`Episode.interpret`), the adoption of backtrack resamples
 (:meth:`Episode.offer`) and a policy's moves (:meth:`Episode.apply_action`, by
-:func:`prism_plan.dynamics.step_batch`).  Maps that are not plain arrays of one
+:func:`prism_plan.dynamics.step_batch`).  For a stochastic model that draws in list order
+(``draws_in_order``), a step's backtrack resamples join the step's one ``predict_batch``
+call (:func:`predict_ahead`, :func:`resample_ahead`): 1 call a step instead of up to
+4, also for the episodes that must run one at a time (OMPL's).  Maps that are not plain arrays of one
 shape and dtype, or larger than :data:`BATCH_CELLS`, fall back to the single-episode
 methods.
 """
@@ -20,14 +23,21 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from prism_plan import dynamics
-from prism_plan.interfaces import MapHypothesis
+from prism_plan.interfaces import MapHypothesis, View, hook
 from prism_plan.memory import goal_cells
 from prism_plan.tiles import GOAL, UNKNOWN
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
     from prism_plan.navigation import Episode
 
-__all__ = ["BATCH_CELLS", "apply_all", "interpret_all", "offer_all", "overlay_all", "stackable"]
+    #: Calls the world model's predict_batch for (episodes, views), one entry each (an episode and
+    #: its generator may repeat), timing the call and naming the plug-in should it raise.
+    Predict = Callable[[list[Episode], list[View]], list[MapHypothesis]]
+
+__all__ = ["BATCH_CELLS", "apply_all", "draws_ahead", "interpret_all", "offer_all", "overlay_all",
+           "predict_ahead", "resample_ahead", "stackable"]
 
 #: Maps of more cells than this are overlaid one by one: stacking a unit's 512x512 maps would
 #: allocate gigabytes a step for no gain (the per-episode work is large there anyway).
@@ -129,3 +139,74 @@ def apply_all(episodes: Sequence[Episode], actions: Sequence[int], worlds: np.nd
         e.result.policy_steps += 1
         e.result.bumps += bump  # a bump: the agent stays, the step counts
         e._move((r, c))
+
+
+def draws_ahead(world_model: Any) -> bool:
+    """Whether a step's backtrack resamples may be drawn in the step's one ``predict_batch`` call.
+
+    That needs a stochastic model whose ``predict_batch`` declares ``draws_in_order = True``:
+    it consumes each entry's generator in list order, one entry's draws before the next, so a
+    generator given k times in a row is left as k ``predict`` calls leave it.
+    """
+    return (bool(hook(world_model, "stochastic", False)) and bool(hook(world_model, "draws_in_order", False))
+            and hook(world_model, "predict_batch") is not None)
+
+
+def predict_ahead(episodes: Sequence[Episode], views: Sequence[View], resamples: int,
+                  predict: Predict) -> tuple[list[MapHypothesis], dict[Episode, list[MapHypothesis]], dict]:
+    """Every live episode's hypothesis and, for those that will resample, their ``resamples`` draws,
+    from one call.
+
+    Alone, an episode on a revisited cell calls ``predict`` once and then draws up to
+    ``resamples`` more from the same generator, stopping at the first adopted draw.  Here
+    all of them come from one batch: entry order is the draw order, so the hypotheses are
+    the same.  Returns (hypotheses, draws per resampling episode, each such episode's
+    generator state before the call, for :func:`resample_ahead` to rewind).
+    """
+    entries: list[Episode] = []
+    entry_views: list[View] = []
+    states = {}
+    for e, view in zip(episodes, views):
+        k = 1
+        if e.wants_resample():
+            k += resamples
+            states[e] = e.model_rng.bit_generator.state
+        entries += [e] * k
+        entry_views += [view] * k
+    out = predict(entries, entry_views)
+    hypotheses, draws, i = [], {}, 0
+    for e in episodes:
+        hypotheses.append(out[i])
+        if e in states:
+            draws[e] = out[i + 1:i + 1 + resamples]
+            i += resamples
+        i += 1
+    return hypotheses, draws, states
+
+
+def resample_ahead(draws: dict[Episode, list[MapHypothesis]], states: dict, resamples: int,
+                   predict: Predict) -> None:
+    """Offer each resampling episode its draws in order (:func:`offer_all`, round by round), then
+    leave every generator where drawing alone would have: an episode that adopted draw j < ``resamples``
+    would have stopped there, so its generator is set back and advanced by its 1 + j draws again
+    (one more call, for the few that adopt early; its hypotheses are the ones already used).
+    """
+    drawing = list(draws)
+    used = {}
+    for r in range(resamples):
+        if not drawing:
+            break
+        still = offer_all(drawing, [draws[e][r] for e in drawing])
+        kept = set(still)
+        for e in drawing:
+            if e not in kept:
+                used[e] = r + 1
+        drawing = still
+    replay = [e for e, n in used.items() if n < resamples]
+    if not replay:
+        return
+    entries: list[Episode] = []
+    for e in replay:
+        e.model_rng.bit_generator.state = states[e]
+        entries += [e] * (1 + used[e])
+    predict(entries, [e.view for e in entries])

@@ -432,17 +432,29 @@ def run_episodes(
         worlds_stacked = np.stack([w.tiles for w in worlds])
         for i, e in enumerate(episodes):
             e._index = i
+    # A step's prediction and backtrack resamples in one call (lockstep.draws_ahead).
+    ahead = batch and nav.backtrack_resamples > 0 and lockstep.draws_ahead(world_model)
+
+    def predict(entries: list[Episode], entry_views: list[View]) -> list[MapHypothesis]:
+        return _timed_predict(world_model, entries, entry_views, True)
+
     while live:
         views = [e.observe() for e in live]
-        hypotheses = _timed_predict(world_model, live, views, batch)
-        if batch:
+        if ahead:
+            hypotheses, draws, states = lockstep.predict_ahead(live, views, nav.backtrack_resamples, predict)
             lockstep.interpret_all(live, hypotheses)
+            lockstep.resample_ahead(draws, states, nav.backtrack_resamples, predict)
+            drawing = []
         else:
-            for e, h in zip(live, hypotheses):
-                e.interpret(h)
+            hypotheses = _timed_predict(world_model, live, views, batch)
+            if batch:
+                lockstep.interpret_all(live, hypotheses)
+            else:
+                for e, h in zip(live, hypotheses):
+                    e.interpret(h)
+            drawing = [e for e in live if e.wants_resample()]
         # Backtrack resampling, one batched draw per round for the episodes still drawing;
         # each episode draws from its own generator in the same order as alone.
-        drawing = [e for e in live if e.wants_resample()]
         for _ in range(nav.backtrack_resamples):
             if not drawing:
                 break

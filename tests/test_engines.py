@@ -49,6 +49,16 @@ def test_engines_give_identical_rows_for_a_dqn_on_memory():
     assert _rows("lockstep", condition, episodes=range(40)) == _rows("sequential", condition, episodes=range(40))
 
 
+@pytest.mark.parametrize("condition", [planner_condition("no-memory", "astar"),
+                                       planner_condition("gan", "ompl-rrtconnect")], ids=lambda c: c.id)
+def test_the_gan_gives_the_sequential_rows_with_its_resamples_drawn_ahead(condition):
+    # Lockstep asks for a step's prediction and its backtrack resamples in one predict_batch call
+    # (the GAN draws in list order); OMPL's episodes run one at a time, in calls of 1 + 3 entries.
+    lock = _rows("lockstep", condition, level=0.5, episodes=range(40))
+    assert lock == _rows("sequential", condition, level=0.5, episodes=range(40))
+    assert sum(r["resamples_adopted"] for r in lock) > 0
+
+
 class CountingModel:
     """A deterministic world model that records how it was called."""
 

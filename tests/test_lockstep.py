@@ -95,3 +95,44 @@ def test_large_maps_are_overlaid_one_by_one():
     maps = [np.zeros((side, side), dtype=np.int64) for _ in range(2)]
     assert overlay_all(maps, maps) is None
     assert overlay_all([m[:8, :8] for m in maps], [m[:8, :8] for m in maps]) is not None
+
+
+class CoinGoalModel:
+    """Stochastic, drawing entry by entry in list order: the goal is guessed at a fixed cell or, on
+    a coin flip, at a random one, so a resample is adopted at the first, second or third draw or never."""
+
+    stochastic = True
+    draws_in_order = True
+
+    def __init__(self) -> None:
+        self.calls = self.entries = 0
+
+    def predict(self, view, rng):
+        from prism_plan.interfaces import MapHypothesis
+
+        tiles = np.where(view.memory == UNKNOWN, 0, view.memory)
+        cell = (9, 9) if rng.random() < 0.5 else tuple(rng.integers(0, 10, 2))
+        if not (view.memory == GOAL).any() and view.memory[cell] == UNKNOWN:
+            tiles[cell] = GOAL
+        return MapHypothesis(tiles=tiles)
+
+    def predict_batch(self, views, rngs):
+        self.calls += 1
+        self.entries += len(views)
+        return [self.predict(v, r) for v, r in zip(views, rngs)]
+
+
+def test_resamples_drawn_ahead_leave_every_generator_where_drawing_alone_would(worlds):
+    from planners.astar import AStarPlanner
+    from prism_plan.navigation import run_episode, run_episodes
+
+    batch = worlds[:40]
+    model = CoinGoalModel()
+    together = run_episodes(batch, model, AStarPlanner(), list(range(40)))
+    alone = [run_episode(w, CoinGoalModel(), AStarPlanner(), i) for i, w in enumerate(batch)]
+    assert [(r.path, r.resamples_adopted) for r in together] == [(r.path, r.resamples_adopted) for r in alone]
+    # The resamples joined the step's call (one call a step, plus one to rewind after early adoptions),
+    # and some episodes adopted early, so rewinding was needed for the paths to agree.
+    steps = max(r.steps for r in together)
+    assert steps < model.calls < 2 * steps
+    assert sum(r.resamples_adopted for r in together) > 10

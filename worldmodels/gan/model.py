@@ -132,6 +132,8 @@ class GANWorldModel:
 
     name = "gan"
     stochastic = True
+    #: predict_batch draws each entry's noise from its generator in list order (lockstep.draws_ahead).
+    draws_in_order = True
     overlay_source = "memory"
 
     def __init__(self, params: dict[str, torch.Tensor], cfg: GANConfig | None = None, *,
