@@ -185,7 +185,8 @@ def lockstep_safe(decision: Any) -> bool:
     """Whether a decision module's episodes may be interleaved.
 
     A shared instance with a ``seed`` hook and no ``for_episode`` keeps episode
-    state in itself (OMPL's process-global RNG): its episodes run one at a time.
+    state in itself (OMPL's planners kept across queries, ``fresh_planner = false``): its
+    episodes run one at a time.
     """
     return hook(decision, "for_episode") is not None or hook(decision, "seed") is None
 

@@ -9,7 +9,7 @@ goal cells (:meth:`Episode.interpret`), the adoption of backtrack resamples
 :func:`prism_plan.dynamics.step_batch`).  For a stochastic model that draws in list order
 (``draws_in_order``), a step's backtrack resamples join the step's one ``predict_batch``
 call (:func:`predict_ahead`, :func:`resample_ahead`): 1 call a step instead of up to
-4, also for the episodes that must run one at a time (OMPL's).  Maps that are not plain arrays of one
+4.  Maps that are not plain arrays of one
 shape and dtype, or larger than :data:`BATCH_CELLS`, fall back to the single-episode
 methods.
 """

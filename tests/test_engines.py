@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -57,6 +58,22 @@ def test_the_gan_gives_the_sequential_rows_with_its_resamples_drawn_ahead(condit
     lock = _rows("lockstep", condition, level=0.5, episodes=range(40))
     assert lock == _rows("sequential", condition, level=0.5, episodes=range(40))
     assert sum(r["resamples_adopted"] for r in lock) > 0
+
+
+@pytest.mark.parametrize("name", ["ompl-kpiece1", "ompl-rrtconnect"])
+def test_an_ompl_episode_does_not_depend_on_the_episodes_interleaved_with_it(worlds, name):
+    # Every OMPL query seeds OMPL's process-global seed generator from its episode and index, so
+    # the lockstep engine may interleave OMPL episodes; with the seed per episode it could not.
+    from prism_plan.harness import lockstep_safe
+    from prism_plan.registry import load
+
+    cls = load("planner", name)
+    planner = cls()
+    assert lockstep_safe(planner)
+    assert not lockstep_safe(cls(replace(planner.config, fresh_planner=False)))
+    alone = run_episode(worlds[7], MemoryOnlyWorldModel(), planner, 77)
+    together = run_episodes(worlds[:12], MemoryOnlyWorldModel(), planner, [1, 2, 3, 4, 5, 6, 7, 77, 8, 9, 10, 11])
+    assert together[7].path == alone.path and together[7].planner_calls == alone.planner_calls
 
 
 class CountingModel:

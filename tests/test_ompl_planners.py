@@ -60,7 +60,9 @@ def test_valid_paths_on_known_worlds_and_costs_at_least_astar(name: str) -> None
 @pytest.mark.parametrize("cls", [RRTConnect, KPIECE1, RRTstar], ids=["rrtconnect", "kpiece1", "rrtstar"])
 def test_sampled_motion_checks_that_cut_corners_are_repaired(cls) -> None:
     """OMPL's own coarse motion check cuts corners; the converted paths still never do."""
-    planner = cls(replace(CONFIG, motion_check="discrete", motion_resolution=0.05))
+    # At resolution 0.05 RRT*'s time-bounded runs cut a corner in 0-1 of these 40 queries, depending
+    # on the machine's speed; at 0.1 in 3 of them on every run measured.
+    planner = cls(replace(CONFIG, motion_check="discrete", motion_resolution=0.1))
     planner.seed(3)
     for world in _worlds(40, seed=5):
         answer = planner.plan(world.tiles, world.start, world.goal)

@@ -8,6 +8,18 @@ state leaks between queries) and solves.  The continuous solution is rasterised
 to cells and checked/repaired on the grid (:mod:`planners.ompl.grid`): a
 returned path never enters a wall or cuts a corner.
 
+Seeds.  Each episode gets its own handle (``for_episode``): its own reused path
+and a query counter; before every OMPL query the handle seeds OMPL's
+process-global seed generator (``ompl.util.RNG``) from its episode seed and the
+query's index, and the query then builds its planner and state sampler, which
+draw their seeds from that generator.  A query's randomness so depends only on
+its episode and index, not on which episodes' queries ran before it in the
+process, and the lockstep engine may interleave OMPL episodes (their world
+models batched).  With ``fresh_planner = false`` a planner outlives its queries
+and carries RNGs its construction seeded: then there is no ``for_episode``,
+the shared instance is seeded once per episode (``seed``) and its episodes run
+one at a time.
+
 Why a fresh planner per query rather than ``clear()`` (measured, issue 11):
 building one and running ``SimpleSetup.setup()`` costs tens of microseconds,
 and a cleared planner measured no faster per OMPL call over whole episodes
@@ -18,8 +30,7 @@ from OMPL's process-global seed generator, but a planner also owns RNGs that
 only its construction seeds (KPIECE's goal-bias RNG, the k-centres pivot RNG
 of each GNAT nearest-neighbour structure) and the Python bindings cannot
 reseed them; even with the seed count matched, 2-3 of 40 RRTConnect, KPIECE1
-and LBKPIECE1 episodes differed.  Because the seed generator is process-global,
-planners with a ``seed`` hook must run one episode at a time.
+and LBKPIECE1 episodes differed.
 
 Before calling OMPL, a grid flood fill answers "no path" when start and goal
 are disconnected (``precheck_reachable``): a sampling planner cannot prove that
@@ -91,6 +102,9 @@ class OMPLPlanner:
         self._last: tuple | None = None  # (map key, goal, costs, cells, entry cost per cell)
         self.stats = {"queries": 0, "ompl_calls": 0, "reused": 0, "repaired": 0, "rejected": 0,
                       "unreachable": 0}
+        self._query_seed: int | None = None  # set by an episode handle before each query
+        if not self.config.fresh_planner:
+            self.for_episode = None  # a planner kept across queries: seeded per episode, run alone
         register_for_cleanup(self)
 
     @classmethod
@@ -98,6 +112,10 @@ class OMPLPlanner:
         return cls(ctx.config.ompl)
 
     # -- lifecycle -----------------------------------------------------------------------
+
+    def for_episode(self, seed: int) -> _EpisodeHandle:
+        """The planner one episode uses: this one, seeded per query from ``seed`` (see the module docstring)."""
+        return _EpisodeHandle(self, seed)
 
     def seed(self, seed: int) -> None:
         """Seed OMPL's RNG (``ompl.util.RNG``) and rebuild the planner so its samplers reseed."""
@@ -176,6 +194,9 @@ class OMPLPlanner:
             # the whole time cap on every such query.
             self.stats["unreachable"] += 1
             return None
+        if self._query_seed is not None:
+            ou.RNG.setSeed(self._query_seed)
+            self._needs_new_planner = True
         if self._needs_new_planner or self.config.fresh_planner:
             self._new_planner()
         self._setup.clear()  # forget the previous query's tree/roadmap and solution paths
@@ -296,3 +317,24 @@ class OMPLPlanner:
             status = ss.solve(ob.timedPlannerTerminationCondition(min(cfg.optimizing_time_s, max(left, 0.0))))
             if ss.haveExactSolutionPath() or left <= cfg.optimizing_time_s:
                 return status
+
+
+class _EpisodeHandle:
+    """One episode's use of a shared :class:`OMPLPlanner`: its reused path and its query seeds."""
+
+    def __init__(self, planner: OMPLPlanner, seed: int) -> None:
+        self.planner, self.seed, self.queries = planner, int(seed), 0
+        self._last: tuple | None = None
+        self.name = planner.name
+
+    def plan(self, tiles: np.ndarray, start: Cell, goal: Cell,
+             costs: TraversalCosts | None = None) -> Path | None:
+        planner = self.planner
+        # OMPL ignores seed 0; seeds stay below 2**31 - 1.
+        query_seed = (self.seed * 1_000_003 + self.queries) % (2**31 - 2) + 1
+        self.queries += 1
+        planner._last, planner._query_seed = self._last, query_seed
+        try:
+            return planner.plan(tiles, start, goal, costs)
+        finally:
+            self._last, planner._query_seed = planner._last, None
