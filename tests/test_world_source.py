@@ -249,3 +249,21 @@ def test_a_run_folder_refuses_a_changed_scenario_file(tmp_path):
     assert res.returncode == 2
     lines = [line for line in res.stderr.splitlines() if line.startswith("Error:")]
     assert len(lines) == 1 and "world.scenarios (tempt.scen)" in lines[0], res.stderr
+
+
+def test_generated_worlds_are_kept_read_only_per_process_and_are_the_protocol_cases(monkeypatch):
+    from prism_plan.worlds import protocol_world
+
+    config = load_config("paper")
+    first = source.episode_world(config, 0.5, 3)
+    assert source.episode_world(config, 0.5, 3) is first  # kept: later units do not regenerate it
+    fresh = protocol_world(0.5, 3, config.protocol.seed, config.world)
+    assert np.array_equal(first.tiles, fresh.tiles) and (first.start, first.goal) == (fresh.start, fresh.goal)
+    assert not first.tiles.flags.writeable  # shared by every episode that plays it
+    other_seed = load_config("paper", overrides={"protocol": {"seed": 7}})
+    assert not np.array_equal(source.episode_world(other_seed, 0.5, 3).tiles, first.tiles)
+    # Past the cell budget the kept worlds are dropped, and the next ones kept again.
+    monkeypatch.setattr(source, "WORLD_CACHE_CELLS", 250)
+    worlds = [source.episode_world(config, 0.25, e) for e in range(5)]
+    assert source._generated_cells <= 250
+    assert source.episode_world(config, 0.25, 4) is worlds[4]

@@ -193,10 +193,32 @@ def unit_size(config: Any) -> int:
     return max(1, min(config.protocol.chunk_size, UNIT_CELLS // (h * w)))
 
 
+#: Generated worlds a process keeps, counted in cells: every condition and estimate of a run plays
+#: the same cases, which a 39-condition paper run would otherwise generate 195 times each.
+WORLD_CACHE_CELLS = 4_000_000
+_generated: dict[tuple, World] = {}
+_generated_cells = 0
+
+
 def episode_world(config: Any, level: float, episode: int) -> World:
-    """The true world of one episode: a generated protocol case, or a scenario on the map."""
+    """The true world of one episode: a generated protocol case, or a scenario on the map.
+
+    Generated worlds are kept (read-only) for the process's later units, up to
+    :data:`WORLD_CACHE_CELLS` cells; they are the same worlds either way.
+    """
     if not is_fixed_map(config):
-        return protocol_world(level, episode, config.protocol.seed, config.world)
+        global _generated_cells
+        key = (float(level), episode, config.protocol.seed, config.world)
+        world = _generated.get(key)
+        if world is None:
+            world = protocol_world(level, episode, config.protocol.seed, config.world)
+            world.tiles.flags.writeable = False
+            if _generated_cells + world.tiles.size > WORLD_CACHE_CELLS:
+                _generated.clear()
+                _generated_cells = 0
+            _generated[key] = world
+            _generated_cells += world.tiles.size
+        return world
     src = load(config)
     lv = src.levels[float(level)]
     sc = src.scenarios[lv.scenarios[episode]]
