@@ -7,6 +7,10 @@ entry survives edits elsewhere in the module; it lapses when its line changes.
 from __future__ import annotations
 
 ACCEPTED: dict[tuple[str, str, int, str], str] = {
+    ("prism_plan.changes", "Block = tuple[int, int, int, int]", 0, "removed assign statement"):
+        "equivalent: a type alias read only in annotations, which future annotations never evaluate",
+    ("prism_plan.changes", "if not self.exact:", 8, "removed if statement"):
+        "performance only: without exact hints take() returns None whatever sensed() recorded",
     ("prism_plan.capabilities", "if key in seen:", 12, "removed if statement"):
         "equivalent: without the de-duplication a plug-in's reason is computed again and written to the same key",
     ("prism_plan.capabilities", "continue", 16, "removed continue statement"):
