@@ -142,6 +142,29 @@ def test_packed_kernel_returns_the_float_kernels_path(connectivity, diagonal, co
         assert (got.cost, got.info["expansions"]) == (total, expansions)
 
 
+@pytest.mark.parametrize("connectivity", [4, 8], ids=["4-connected", "8-connected"])
+def test_compiled_kernels_refuse_a_start_or_goal_on_a_wall(connectivity: int) -> None:
+    tiles = np.zeros((30, 30), dtype=np.int64)  # > 400 cells: the compiled kernels
+    for costs in (TraversalCosts(), TraversalCosts(slippery=2.5)):  # packed and float kernels
+        tiles[0, 0] = WALL
+        assert AStarPlanner(connectivity).plan(tiles, (0, 0), (29, 29), costs) is None
+        tiles[0, 0], tiles[29, 29] = EMPTY, WALL
+        assert AStarPlanner(connectivity).plan(tiles, (0, 0), (29, 29), costs) is None
+        tiles[29, 29] = EMPTY
+
+
+def test_whole_number_costs_too_large_for_the_packed_state_still_give_the_reference_path() -> None:
+    """Costs whose sums pass 2**31 cannot live in the packed kernel's 32-bit g: the float kernel runs."""
+    costs = TraversalCosts(empty=2.0**28, unknown=2.0**28, slippery=3 * 2.0**28, goal=2.0**28)  # paths > 2**32
+    for tiles, start, goal in _worlds(32, 5, seed=4):
+        h, w = tiles.shape
+        rows, cols, width = _layout(h, w)
+        flat, total = search(padded_costs(tiles, costs), width, rows, cols,
+                             (start[0] + 1) * width + start[1] + 1, (goal[0] + 1) * width + goal[1] + 1)
+        path = AStarPlanner().plan(tiles, start, goal, costs)
+        assert path.cells == [(rows[i], cols[i]) for i in flat] and path.cost == total
+
+
 @pytest.mark.parametrize("code", [7, -2, 256], ids=["code-7", "code-minus-2", "code-256"])
 @pytest.mark.parametrize("size", [10, 30], ids=["10x10", "30x30"])
 @pytest.mark.parametrize("connectivity", [4, 8], ids=["4-connected", "8-connected"])
