@@ -5,7 +5,7 @@ Used by :class:`planners.dstar_lite.DStarLitePlanner`, which keeps the arrays
 between calls: on the wall-padded flat grid of :mod:`planners.gridsearch`,
 ``cost`` (entry costs), ``g``, ``rhs``, the two key parts ``k1``, ``k2``,
 ``inopen`` (queued with its current key) and ``heap`` (lazy deletion), ``meta``
-(heap size, expansions, the iteration cap's flag).
+(heap size, expansions, the iteration cap's flag, the last path's length).
 
 The kernels are compiled with bounds checks: compiled code cannot be
 interrupted by the harness, and an index error must raise, not corrupt memory.
@@ -228,10 +228,13 @@ def repair(changed, goal, start, km, width, kind, cost, g, rhs, k1, k2, inopen, 
 
 
 @njit(cache=True, boundscheck=True)
-def extract(start, goal, cost, g, offsets, lengths, side_a, side_b):
-    """Follow argmin c(s, s') + g(s') from start to goal; (flat path, its cost), empty when stuck."""
-    n = cost.shape[0]
-    path = np.empty(n, np.int64)
+def extract(start, goal, cost, g, offsets, lengths, side_a, side_b, path):
+    """Follow argmin c(s, s') + g(s') from start to goal; (flat path, its cost), empty when stuck.
+
+    ``path`` is a buffer of one entry per cell (kept by the planner: a fresh 512x512 one each
+    call would cost more than the walk); the flat path returned is a view of it.
+    """
+    n = path.shape[0]
     path[0] = start
     count = 1
     total = 0.0
@@ -263,7 +266,7 @@ OK, NO_PATH, BAD_CODE, REBUILD, WALLED, NO_CONVERGENCE, STUCK = range(7)
 
 @njit(cache=True)
 def advance(block, r0, c0, w, limit, previous, table, changed, goal, start, km, width, kind, cost, g, rhs, k1, k2,
-             inopen, heap, meta, offsets, lengths, side_a, side_b):
+            inopen, heap, meta, offsets, lengths, side_a, side_b, route):
     """One repairing call in one compiled call (its parts would each pay the dispatch): sync the
     block, repair, ComputeShortestPath, extract.  Returns (outcome, changed count, heap, flat path,
     cost); outcome :data:`REBUILD` (more than ``limit`` cells changed) and :data:`WALLED` (start or
@@ -286,5 +289,22 @@ def advance(block, r0, c0, w, limit, previous, table, changed, goal, start, km, 
         return NO_CONVERGENCE, count, heap, empty, INF
     if g[start] == INF:
         return NO_PATH, count, heap, empty, INF
-    flat, total = extract(start, goal, cost, g, offsets, lengths, side_a, side_b)
+    flat, total = extract(start, goal, cost, g, offsets, lengths, side_a, side_b, route)
     return (OK if len(flat) else STUCK), count, heap, flat, total
+
+
+@njit(cache=True)
+def keep_route(flat, last, meta):
+    """Whether ``flat`` is the last call's path less its first cell; then keeps ``flat`` as the last
+    path (``last``, its length in ``meta[3]``).  Mostly it is (the agent took the path's first move
+    and nothing on it changed): the caller then reuses the last path's cells."""
+    m = flat.shape[0]
+    same = m + 1 == meta[3]
+    if same:
+        for i in range(m):
+            if flat[i] != last[i + 1]:
+                same = False
+                break
+    last[:m] = flat
+    meta[3] = m
+    return same

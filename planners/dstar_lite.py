@@ -52,6 +52,7 @@ from planners.dstar_kernels import (
     advance,
     compute,
     extract,
+    keep_route,
     update_vertex,
 )
 from prism_plan.maps.connectivity import SQRT2, check_connectivity
@@ -137,14 +138,14 @@ class DStarLitePlanner:
         h, w = tiles.shape
         costs = costs or DEFAULT_COSTS
         width = w + 2
-        table = _cost_table(costs)
         s = (start[0] + 1) * width + start[1] + 1
         t = (goal[0] + 1) * width + goal[1] + 1
-        offsets, _, _, lengths, side_a, side_b = _moves(width, self.connectivity, SQRT2)
         st = self._state
-        rebuilt = (st is None or st["shape"] != (h, w) or st["goal"] != t or st["costs"] != costs
+        rebuilt = (st is None or st["shape"] != (h, w) or st["goal"] != t
+                   or (costs is not st["costs"] and costs != st["costs"])
                    or _h_py(st["start"], s, width, self.connectivity) > SQRT2 + 1e-9)
         if not rebuilt:
+            table, (offsets, lengths, side_a, side_b) = st["table"], st["moves"]
             if changed is None:
                 block, r0, c0 = _int64(tiles), 0, 0
             else:
@@ -154,10 +155,12 @@ class DStarLitePlanner:
             outcome, count, st["heap"], flat, total = advance(
                 block, r0, c0, w, self.rebuild_fraction * h * w, st["tiles"], table, st["changed"], t, s, km,
                 width, self._kind, st["cost"], st["g"], st["rhs"], st["k1"], st["k2"], st["inopen"], st["heap"],
-                st["meta"], offsets, lengths, side_a, side_b)
+                st["meta"], offsets, lengths, side_a, side_b, st["route"])
             if outcome != REBUILD:
                 return self._answer(outcome, km, s, width, flat, total, count)
         # A fresh search (the first call, a surprise, or too many changed cells at once).
+        table = _cost_table(costs)
+        offsets, _, _, lengths, side_a, side_b = _moves(width, self.connectivity, SQRT2)
         tiles = _int64(tiles)
         cost = np.full((h + 2) * width, inf)
         if not gridsearch.fill_costs(tiles, table, cost):
@@ -168,7 +171,8 @@ class DStarLitePlanner:
             "shape": (h, w), "goal": t, "costs": costs, "start": s, "km": 0.0, "cost": cost,
             "tiles": tiles.astype(np.int8).ravel(), "changed": np.empty(h * w, np.int64),
             "g": np.full(n, inf), "rhs": np.full(n, inf), "k1": np.zeros(n), "k2": np.zeros(n),
-            "inopen": np.zeros(n, np.bool_), "heap": np.empty(3 * 1024), "meta": np.zeros(3, np.int64),
+            "inopen": np.zeros(n, np.bool_), "heap": np.empty(3 * 1024), "meta": np.zeros(4, np.int64),
+            "route": np.empty(n, np.int64), "last": np.empty(n, np.int64), "cells": [], "table": table, "moves": (offsets, lengths, side_a, side_b),
             "episode_expansions": 0,
         }
         if cost[s] == inf or cost[t] == inf:
@@ -186,7 +190,7 @@ class DStarLitePlanner:
         elif st["g"][s] == inf:
             outcome, flat, total = NO_PATH, None, inf
         else:
-            flat, total = extract(s, t, st["cost"], st["g"], offsets, lengths, side_a, side_b)
+            flat, total = extract(s, t, st["cost"], st["g"], offsets, lengths, side_a, side_b, st["route"])
             outcome = OK if len(flat) else STUCK
         return self._answer(outcome, 0.0, s, width, flat, total, 0, rebuilt=True)
 
@@ -210,7 +214,12 @@ class DStarLitePlanner:
             return None
         if outcome == STUCK:
             raise RuntimeError("D* Lite: the path extraction got stuck (inconsistent search state)")
-        return Path(cells=cells_of(flat, width), cost=float(total),
+        if keep_route(flat, st["last"], st["meta"]):
+            cells = st["cells"][1:]  # the last path less its first cell: the same cells
+        else:
+            cells = cells_of(flat, width)
+        st["cells"] = cells
+        return Path(cells=list(cells), cost=float(total),
                     info={"expansions": expansions, "episode_expansions": st["episode_expansions"],
                           "changed_cells": int(count), "rebuilt": bool(rebuilt)})
 
@@ -223,11 +232,12 @@ def _int64(tiles: np.ndarray) -> np.ndarray:
 def _block(changed: Any, h: int, w: int) -> tuple[int, int, int, int]:
     """A change hint ``(r0, r1, c0, c1)`` clipped to the map (row and column slices, ends exclusive)."""
     try:
-        r0, r1, c0, c1 = (int(x) for x in changed)
+        r0, r1, c0, c1 = changed
+        r0, r1, c0, c1 = int(r0), int(r1), int(c0), int(c1)
     except (TypeError, ValueError):
         raise ValueError(f"changed must be None or a block (r0, r1, c0, c1) of ints, got {changed!r}") from None
-    r0, c0 = max(r0, 0), max(c0, 0)
-    return r0, max(r0, min(r1, h)), c0, max(c0, min(c1, w))
+    r0, r1, c0, c1 = max(r0, 0), min(r1, h), max(c0, 0), min(c1, w)
+    return (r0, r1, c0, c1) if r0 < r1 and c0 < c1 else (0, 0, 0, 0)
 
 
 def _h_py(a: int, b: int, width: int, connectivity: int) -> float:

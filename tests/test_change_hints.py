@@ -211,3 +211,17 @@ def test_dstar_lite_with_the_harness_hints_costs_what_astar_costs(connectivity: 
     assert not log["wrong"], log["wrong"][:3]
     assert sum(r.planner_failures for r in results) == 0
     assert log["calls"] > 300 and log["repaired"] > log["calls"] // 2, log
+
+
+def test_dstar_lite_clips_a_hint_to_the_map_and_rejects_one_that_is_not_a_block() -> None:
+    tiles = np.zeros((10, 10), dtype=np.int64)
+    planner = DStarLitePlanner()
+    assert planner.plan(tiles, (0, 0), (9, 9)).cost == 18.0
+    tiles[1:9, 5] = WALL
+    assert planner.plan(tiles, (0, 1), (9, 9), changed=(-3, 40, 4, 6)).info["changed_cells"] == 8
+    tiles[1:9, 5] = EMPTY
+    tiles[3, 0:4] = WALL  # a hint outside the map names no cell: nothing is compared (a wrong hint)
+    assert planner.plan(tiles, (1, 1), (9, 9), changed=(12, 20, 12, 20)).info["changed_cells"] == 0
+    assert planner.plan(tiles, (1, 2), (9, 9)).info["changed_cells"] == 12  # None: the whole map
+    with pytest.raises(ValueError, match=r"changed must be None or a block \(r0, r1, c0, c1\)"):
+        planner.plan(tiles, (1, 1), (9, 9), changed=(1, 2))
