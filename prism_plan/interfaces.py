@@ -94,7 +94,10 @@ class Planner(Protocol):
     ``uses_belief = True`` to be called at every step as
     ``plan(tiles, start, goal, costs, belief=MapHypothesis)`` with the whole
     overlaid belief (``goal`` is ``None`` unless the map holds exactly one goal
-    cell), returning a path to whichever cell it heads for.
+    cell), returning a path to whichever cell it heads for; ``accepts_changes =
+    True`` to be called with ``changed=(r0, r1, c0, c1)``, the block outside which
+    ``tiles`` equals its previous call's in the episode, or ``None`` when the
+    harness cannot guarantee one (:mod:`prism_plan.changes`).
     """
 
     def plan(self, tiles: np.ndarray, start: Cell, goal: Cell,

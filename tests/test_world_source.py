@@ -254,6 +254,9 @@ def test_a_run_folder_refuses_a_changed_scenario_file(tmp_path):
 def test_generated_worlds_are_kept_read_only_per_process_and_are_the_protocol_cases(monkeypatch):
     from prism_plan.worlds import protocol_world
 
+    # An empty cache: earlier tests of the process (test_executors.py's units) fill it.
+    monkeypatch.setattr(source, "_generated", {})
+    monkeypatch.setattr(source, "_generated_cells", 0)
     config = load_config("paper")
     first = source.episode_world(config, 0.5, 3)
     assert source.episode_world(config, 0.5, 3) is first  # kept: later units do not regenerate it
