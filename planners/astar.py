@@ -143,9 +143,8 @@ def search_small(cost: list[int], nbrs: tuple[tuple[int, ...], ...], htab: list[
 def cells_of(flat: np.ndarray, width: int) -> list[Cell]:
     """The (row, col) cells of flat indices of a padded grid ``width`` wide.
 
-    Computed, not looked up in :func:`_layout`'s lists: on large maps those lists' entries are
-    scattered in memory, and after the harness's full-map arrays have evicted them from the caches
-    the look-ups cost more than a 512x512 D* Lite repair.
+    Computed, not looked up in :func:`_layout`'s lists, which the compiled paths would otherwise
+    build for every large map shape (two lists of 264,196 entries at 512x512).
     """
     rows, cols = np.divmod(flat, width)
     return list(zip((rows - 1).tolist(), (cols - 1).tolist()))
@@ -265,8 +264,9 @@ def warm_up() -> None:
 def _packed_bits(costs: TraversalCosts, h: int, w: int) -> tuple[int, int] | None:
     """(vbits, hbits) of :func:`planners.gridpacked.astar_packed`'s key, or None when it cannot be used.
 
-    Needs whole-number entry costs and every f of the padded grid (at most every
-    cell's cost plus the largest heuristic) below ``2 ** (63 - vbits - hbits)``.
+    Needs whole-number, non-negative entry costs, every f of the padded grid (at most
+    every cell's cost plus the largest heuristic) below ``2 ** (63 - vbits - hbits)``
+    and every g below ``2 ** 31`` (the kernel keeps g in 32 bits of a cell's state).
     """
     values = (costs.unknown, costs.empty, costs.slippery, costs.goal)
     if any(float(v) != int(v) for v in values):
