@@ -22,6 +22,7 @@ TARGETS: dict[str, tuple[str, ...]] = {
     "prism_plan.navigation": ("tests/test_episode_rules.py", "tests/test_episode_failures.py", "tests/test_navigation_loop.py",
                               "tests/test_navigation.py", "tests/test_episode_plugins.py", "tests/test_change_hints.py"),
     "prism_plan.changes": ("tests/test_change_hints.py",),
+    "prism_plan.lockstep": ("tests/test_lockstep.py", "tests/test_engines.py"),
     "prism_plan.dynamics": ("tests/test_dynamics.py", "tests/test_connectivity_loop.py"),
     "prism_plan.gridsize": ("tests/test_scaling.py",),
     "prism_plan.capabilities": ("tests/test_capabilities.py", "tests/test_scaling.py"),
