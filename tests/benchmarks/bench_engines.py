@@ -3,7 +3,8 @@
 Both sides run :func:`prism_plan.harness.run_unit` on the same cases (the
 paper protocol's worlds and agent seeds, chunks of ``chunk_size`` episodes)
 with the same built plug-ins; only ``[harness] engine`` differs.  Both sides
-are timed alternately, unit by unit, so machine load falls on both alike; the
+are timed alternately, unit by unit, so machine load falls on both alike (the
+unit's worlds are generated beforehand, as a run's later units find them kept); the
 ratio is sequential seconds over lockstep seconds, in wall time and in the
 process's CPU time (on a shared machine the CPU ratio is the steadier one).  It also counts the
 episodes whose rows differ between the engines (float models may round
@@ -24,6 +25,7 @@ import pytest
 
 from prism_plan.config import load_config
 from prism_plan.harness import WorkUnit, build_conditions, run_unit
+from prism_plan.maps.source import episode_world
 
 DEFAULT = ("memory+astar", "gan+astar", "no-memory+astar", "dqn-memory", "dqn-gan")
 TIMING = ("plan_time_s", "model_time_s", "wall_time_s")
@@ -56,6 +58,8 @@ def measure(conditions=DEFAULT, episodes_per_level: int = 200, estimate: int = 0
             for start in range(0, episodes_per_level, base.protocol.chunk_size):
                 unit = WorkUnit(condition, estimate, float(level),
                                 tuple(range(start, min(start + base.protocol.chunk_size, episodes_per_level))))
+                for episode in unit.episodes:  # a run generates each world once per process: both sides
+                    episode_world(base, unit.randomness, episode)  # find it kept (not the first one alone)
                 for engine in ("sequential", "lockstep"):  # alternate: load hits both alike
                     t0, c0 = time.perf_counter(), time.process_time()
                     got = run_unit(unit, configs[engine])
