@@ -136,3 +136,45 @@ def test_resamples_drawn_ahead_leave_every_generator_where_drawing_alone_would(w
     steps = max(r.steps for r in together)
     assert steps < model.calls < 2 * steps
     assert sum(r.resamples_adopted for r in together) > 10
+
+
+class CyclingPolicy:
+    """A deterministic policy: its action cycles with the step, optionally through a bad one."""
+
+    world_model = "memory"
+    connectivities = (4, 8)
+
+    def __init__(self, actions: tuple[int, ...]) -> None:
+        self.actions = actions
+
+    def act(self, hypothesis, view):
+        return self.actions[(view.step + view.position[0]) % len(self.actions)]
+
+
+@pytest.mark.parametrize(("actions", "connectivity"), [((0, 2, 1, 3, 2), 4), ((4, 0, 7, 2, 5, 6, 1), 8)],
+                         ids=["4-connected", "8-connected"])
+def test_policy_moves_batched_or_not_are_the_single_episode_moves(worlds, actions, connectivity):
+    from prism_plan.navigation import run_episode, run_episodes
+    from worldmodels.memory_only import MemoryOnlyWorldModel
+
+    batch = worlds[::15]
+    kw = {"kind": "policy", "connectivity": connectivity}
+    together = run_episodes(batch, MemoryOnlyWorldModel(), CyclingPolicy(actions), list(range(20)), **kw)
+    alone = [run_episode(w, MemoryOnlyWorldModel(), CyclingPolicy(actions), i, **kw) for i, w in enumerate(batch)]
+    assert [(r.path, r.bumps, r.policy_steps) for r in together] == [(r.path, r.bumps, r.policy_steps) for r in alone]
+    assert sum(r.bumps for r in alone) > 0
+
+
+@pytest.mark.parametrize("bad", [-1, 4], ids=["minus-1", "4-on-a-4-connected-grid"])
+def test_an_action_outside_the_grid_rules_fails_in_lockstep_as_alone(worlds, bad):
+    from prism_plan.navigation import PluginFailure, run_episode, run_episodes
+    from worldmodels.memory_only import MemoryOnlyWorldModel
+
+    policy = CyclingPolicy((0, bad))
+    errors = []
+    for call in (lambda: run_episode(worlds[3], MemoryOnlyWorldModel(), policy, 0, kind="policy"),
+                 lambda: run_episodes(worlds[:6], MemoryOnlyWorldModel(), policy, list(range(6)), kind="policy")):
+        with pytest.raises((ValueError, PluginFailure)) as info:
+            call()
+        errors.append(type(info.value))
+    assert errors[0] == errors[1]
