@@ -13,8 +13,8 @@ from prism_plan import registry
 from prism_plan.interfaces import MapHypothesis
 from prism_plan.navigation import run_episode
 from prism_plan.paths import validate_path
-from prism_plan.tiles import GOAL, UNKNOWN, WALL
-from prism_plan.worlds import generate_world
+from prism_plan.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
+from prism_plan.worlds import World, generate_world
 
 
 def _episode(world, connectivity: int, radius: int, rng: np.random.Generator, flips: int = 0,
@@ -72,6 +72,36 @@ def test_cost_equals_astar_at_every_step(connectivity: int, flips: int, hinted: 
     assert steps > 800
     assert repaired > steps // 2  # most steps are repairs, not fresh searches
 
+
+
+def _open_world(rng: np.random.Generator) -> World:
+    """A mostly open map (12% walls, 3% slippery, 12 to 40 a side), start and goal anywhere."""
+    side = int(rng.integers(12, 41))
+    tiles = rng.choice([EMPTY, WALL, SLIPPERY], size=(side, side), p=[0.85, 0.12, 0.03]).astype(np.int64)
+    start, goal = (tuple(int(x) for x in rng.integers(0, side, 2)) for _ in range(2))
+    tiles[start], tiles[goal] = EMPTY, GOAL
+    return World(tiles, start, goal, 1.0)
+
+
+@pytest.mark.parametrize("flips", [0, 12], ids=["reveal-only", "changing-hypothesis"])
+def test_cost_equals_astar_on_open_4_connected_maps_where_paths_tie(flips: int) -> None:
+    """On open 4-connected maps every cell of the start-goal box lies on some shortest path, so most
+    keys tie: the ordering of ties must not let the search stop on a stale g (a toward-the-start
+    second key component in every call, tried for issue 14, fails here and in the test above)."""
+    rng = np.random.default_rng(7 + flips)
+    steps = 0
+    for _ in range(150):
+        world = _open_world(rng)
+        if world.start == world.goal:
+            continue
+        for step, pd, pa, tiles in _episode(world, 4, radius=2, rng=rng, flips=flips):
+            steps += 1
+            assert (pd is None) == (pa is None), step
+            if pd is None:
+                continue
+            assert pd.cost == pytest.approx(pa.cost, rel=1e-9, abs=1e-9), step
+            validate_path(pd, tiles, pd.cells[0], pd.cells[-1], connectivity=4)
+    assert steps > 2000
 
 def test_repairs_expand_fewer_nodes_than_searching_again() -> None:
     rng = np.random.default_rng(5)
