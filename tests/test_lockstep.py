@@ -178,3 +178,40 @@ def test_an_action_outside_the_grid_rules_fails_in_lockstep_as_alone(worlds, bad
             call()
         errors.append(type(info.value))
     assert errors[0] == errors[1]
+
+
+class TwoPassModel(CoinGoalModel):
+    """Stochastic, but its predict_batch draws in two passes (every entry's coin, then every entry's
+    cell): a generator given k times in a row is not left as k predict calls leave it."""
+
+    draws_in_order = None
+
+    def predict_batch(self, views, rngs):
+        from prism_plan.interfaces import MapHypothesis
+
+        self.calls += 1
+        coins = [r.random() < 0.5 for r in rngs]
+        cells = [tuple(r.integers(0, 10, 2)) for r in rngs]
+        out = []
+        for view, coin, cell in zip(views, coins, cells):
+            tiles = np.where(view.memory == UNKNOWN, 0, view.memory)
+            cell = (9, 9) if coin else cell
+            if not (view.memory == GOAL).any() and view.memory[cell] == UNKNOWN:
+                tiles[cell] = GOAL
+            out.append(MapHypothesis(tiles=tiles))
+        return out
+
+    def predict(self, view, rng):
+        return self.predict_batch([view], [rng])[0]
+
+
+def test_a_model_that_does_not_declare_draws_in_order_resamples_round_by_round(worlds):
+    from planners.astar import AStarPlanner
+    from prism_plan.navigation import run_episode, run_episodes
+
+    # Its draws would change if the engine asked for a step's resamples in one call.
+    batch = worlds[:40]
+    together = run_episodes(batch, TwoPassModel(), AStarPlanner(), list(range(40)))
+    alone = [run_episode(w, TwoPassModel(), AStarPlanner(), i) for i, w in enumerate(batch)]
+    assert [(r.path, r.resamples_adopted) for r in together] == [(r.path, r.resamples_adopted) for r in alone]
+    assert sum(r.resamples_adopted for r in together) > 10

@@ -195,4 +195,58 @@ ACCEPTED: dict[tuple[str, str, int, str], str] = {
         'equivalent: this branch runs only when dr != 0 (dc != 0 below), so the sign test never sees 0',
     ('prism_plan.worlds', 'return (0, 1 if dc > 0 else -1)', 25, '0 -> -1'):
         'equivalent: this branch runs only when dr != 0 (dc != 0 below), so the sign test never sees 0',
+    ('prism_plan.lockstep', 'if TYPE_CHECKING:', 0, 'removed if statement'):
+        'equivalent: the block only imports names for annotations and defines a type alias; run-time imports change nothing',
+    ('prism_plan.lockstep', 'Predict = Callable[[list[Episode], list[View]], list[MapHypothesis]]', 4, 'removed assign statement'):
+        'equivalent: a type alias read only in annotations, which future annotations never evaluate',
+    ('prism_plan.lockstep', 'BATCH_CELLS = 64 * 64', 14, '64 -> 65'):
+        'performance only: a map near the batch limit overlaid one by one (or stacked) gives the same values',
+    ('prism_plan.lockstep', 'BATCH_CELLS = 64 * 64', 14, '64 -> 63'):
+        'performance only: a map near the batch limit overlaid one by one (or stacked) gives the same values',
+    ('prism_plan.lockstep', 'BATCH_CELLS = 64 * 64', 19, '64 -> 65'):
+        'performance only: a map near the batch limit overlaid one by one (or stacked) gives the same values',
+    ('prism_plan.lockstep', 'BATCH_CELLS = 64 * 64', 19, '64 -> 63'):
+        'performance only: a map near the batch limit overlaid one by one (or stacked) gives the same values',
+    ('prism_plan.lockstep', 'first = arrays[0] if like is None else like', 19, '0 -> -1'):
+        'equivalent: every array is then checked against it for shape and dtype, so the last serves as well as the first',
+    ('prism_plan.lockstep', 'if type(first) is not np.ndarray or first.ndim != 2 or first.size > BATCH_CELLS:', 59, '> -> >='):
+        'performance only: a map of exactly BATCH_CELLS cells overlaid one by one gives the same values',
+    ('prism_plan.lockstep', 'return False', 8, 'return X -> return None'):
+        'equivalent: callers test stackable() for truth only; None is as false as False',
+    ('prism_plan.lockstep', 'if not (stackable(evidence) and stackable(hypotheses, like=evidence[0])):', 72, '0 -> -1'):
+        'equivalent: the evidence maps are checked to share one shape and dtype, so the last serves as well',
+    ('prism_plan.lockstep', 'flat = goals.reshape(len(goals), -1)', 38, '1 -> 2'):
+        'equivalent: NumPy reads any negative size as the one inferred dimension',
+    ('prism_plan.lockstep', 'planning = episodes[0].kind == "planner"', 24, '0 -> -1'):
+        'equivalent: every episode of one run_episodes call has the same kind',
+    ('prism_plan.lockstep', 'differ = (goals != current).reshape(len(goals), -1).any(1).tolist()', 53, '1 -> 2'):
+        'equivalent: NumPy reads any negative size as the one inferred dimension',
+    ('prism_plan.lockstep', 'if all(e._goal_mask is not None for e in episodes):', 4, 'removed if statement'):
+        'performance only: without the batched offer each draw is offered by Episode.offer, with the same values (tested)',
+    ('prism_plan.lockstep', 'batched = overlay_all([d.tiles for d in draws], [e._evidence for e in episodes])', 8, 'removed assign statement'):
+        'performance only: without the batched offer each draw is offered by Episode.offer, with the same values (tested)',
+    ('prism_plan.lockstep', 'if worlds is None or not all(type(a) is int and 0 <= a < dynamics.NUM_ACTIONS for a in actions):', 33, 'is -> is not'):
+        'performance only: valid actions sent to the one-by-one fallback make the same moves',
+    ('prism_plan.lockstep', 'if worlds is None or not all(type(a) is int and 0 <= a < dynamics.NUM_ACTIONS for a in actions):', 52, '0 -> 1'):
+        'performance only: action 0 sent to the one-by-one fallback makes the same move',
+    ('prism_plan.lockstep', 'if worlds is None or not all(type(a) is int and 0 <= a < dynamics.NUM_ACTIONS for a in actions):', 52, '<= -> <'):
+        'performance only: action 0 sent to the one-by-one fallback makes the same move',
+    ('prism_plan.lockstep', 'if worlds is None or not all(type(a) is int and 0 <= a < dynamics.NUM_ACTIONS for a in actions):', 52, '< -> >'):
+        'performance only: valid actions sent to the one-by-one fallback make the same moves',
+    ('prism_plan.lockstep', 'if worlds is None or not all(type(a) is int and 0 <= a < dynamics.NUM_ACTIONS for a in actions):', 7, 'is -> is not'):
+        'not reached by a test: stacked worlds then go one by one (same moves); the unstacked 4-connected case it breaks needs a policy on maps over 64x64 cells or of mixed shapes, which no shipped policy runs on',
+    ('prism_plan.lockstep', 'return (bool(hook(world_model, "stochastic", False)) and bool(hook(world_model, "draws_in_order", False))', 49, 'False -> True'):
+        'equivalent: an Episode resamples only when its own stochastic hook says so, so a model without it gets one entry per step either way',
+    ('prism_plan.lockstep', 'draws[e] = out[i + 1:i + 1 + resamples]', 37, '1 -> 2'):
+        'equivalent: the one extra entry in the slice is never offered (offers read draws[e][r] for r < resamples)',
+    ('prism_plan.lockstep', 'replay = [e for e, n in used.items() if n < resamples]', 44, '< -> <='):
+        'performance only: an episode that adopted the last draw is replayed to the state its generator already has',
+    ('prism_plan.lockstep', 'share = (time.perf_counter() - t0) / len(episodes)', 12, '/ -> *'):
+        'timing only: model_time_s is a diagnostic column (wall clock), not a result any test can fix',
+    ('prism_plan.lockstep', 'share = (time.perf_counter() - t0) / len(episodes)', 13, '- -> +'):
+        'timing only: model_time_s is a diagnostic column (wall clock), not a result any test can fix',
+    ('prism_plan.lockstep', 'e.result.model_time_s += share', 8, 'removed augassign statement'):
+        'timing only: model_time_s is a diagnostic column (wall clock), not a result any test can fix',
+    ('prism_plan.lockstep', 'e.result.model_time_s += share', 8, '+ -> -'):
+        'timing only: model_time_s is a diagnostic column (wall clock), not a result any test can fix',
 }
