@@ -390,7 +390,7 @@ class AStarPlanner:
         bits = _packed_bits(costs, h, w) if unit and self.heuristic_weight in (0.0, 1.0) else None
         if bits is not None:
             icost = ws.icost
-            if not gridsearch.fill_int_costs(tiles, _int_cost_table(costs), icost):
+            if not gridsearch.fill_costs(tiles, _int_cost_table(costs), icost):
                 raise ValueError(BAD_CODES)
             if icost[g] < 0 or icost[s] < 0:
                 return None

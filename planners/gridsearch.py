@@ -97,8 +97,9 @@ def distance(dr: int, dc: int, kind: int, weight: float) -> float:
 def fill_costs(tiles, table, cost):
     """Write the entry cost of every tile (``table[code + 1]``) into the inner cells of the padded ``cost``.
 
-    The border of ``cost`` must already be infinite.  Returns False (and stops)
-    at a code outside -1..3.
+    The border of ``cost`` must already be infinite (or, for the int32 buffers of
+    :func:`planners.gridpacked.astar_packed`, -1 as the walls).  Returns False
+    (and stops) at a code outside -1..3.
     """
     h, w = tiles.shape
     width = w + 2
@@ -190,22 +191,6 @@ def astar(cost, width, start, goal, offsets, drs, dcs, lengths, side_a, side_b, 
             hv = distance(abs(ur + drs[k] - gr), abs(uc + dcs[k] - gc), kind, weight)
             heap, size = heap_push(heap, size, ng + hv, hv, v)
     return np.empty(0, np.int64), INF, expansions, heap
-
-
-@njit(cache=True)
-def fill_int_costs(tiles, table, cost):
-    """:func:`fill_costs` into an int32 buffer for :func:`planners.gridpacked.astar_packed`: ``table`` int32 by code + 1,
-    walls -1.  The border of ``cost`` must already be -1.  Returns False at a code outside -1..3."""
-    h, w = tiles.shape
-    width = w + 2
-    for r in range(h):
-        base = (r + 1) * width + 1
-        for c in range(w):
-            code = tiles[r, c] + 1
-            if code < 0 or code > 4:
-                return False
-            cost[base + c] = table[code]
-    return True
 
 
 @njit(cache=True)

@@ -194,9 +194,8 @@ class OMPLPlanner:
             # the whole time cap on every such query.
             self.stats["unreachable"] += 1
             return None
-        if self._query_seed is not None:
+        if self._query_seed is not None:  # an episode handle's query (fresh_planner: built below)
             ou.RNG.setSeed(self._query_seed)
-            self._needs_new_planner = True
         if self._needs_new_planner or self.config.fresh_planner:
             self._new_planner()
         self._setup.clear()  # forget the previous query's tree/roadmap and solution paths
@@ -323,7 +322,7 @@ class _EpisodeHandle:
     """One episode's use of a shared :class:`OMPLPlanner`: its reused path and its query seeds."""
 
     def __init__(self, planner: OMPLPlanner, seed: int) -> None:
-        self.planner, self.seed, self.queries = planner, int(seed), 0
+        self.planner, self.episode_seed, self.queries = planner, int(seed), 0
         self._last: tuple | None = None
         self.name = planner.name
 
@@ -331,7 +330,7 @@ class _EpisodeHandle:
              costs: TraversalCosts | None = None) -> Path | None:
         planner = self.planner
         # OMPL ignores seed 0; seeds stay below 2**31 - 1.
-        query_seed = (self.seed * 1_000_003 + self.queries) % (2**31 - 2) + 1
+        query_seed = (self.episode_seed * 1_000_003 + self.queries) % (2**31 - 2) + 1
         self.queries += 1
         planner._last, planner._query_seed = self._last, query_seed
         try:
