@@ -4,7 +4,7 @@ Walls are impassable, out-of-bounds cells are excluded, slippery cells cost 3.0
 and every other cell 1.0 (Supplemental Materials, Planning Implementation).
 ``AStarPlanner(connectivity=8)`` adds MovingAI's diagonal moves (√2 times the
 entry cost, no corner cutting) with the octile heuristic; see
-:mod:`prism_plan.maps.connectivity`.
+:mod:`prism_plan.core.connectivity`.
 
 The search runs on a flat, wall-padded copy of the cost grid so that the inner
 loop needs no bounds checks.  Small 4-connected maps with whole-number costs
@@ -30,9 +30,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from prism_plan.maps.connectivity import SQRT2, check_connectivity
-from prism_plan.paths import Path
-from prism_plan.tiles import DEFAULT_COSTS, Cell, TraversalCosts
+from prism_plan.core.connectivity import SQRT2, check_connectivity
+from prism_plan.core.paths import Path
+from prism_plan.core.tiles import DEFAULT_COSTS, Cell, TraversalCosts
 
 if TYPE_CHECKING:
     from planners import gridsearch

@@ -31,7 +31,7 @@ import numpy as np
 from numba import njit
 
 from planners.gridsearch import INF, MANHATTAN, heap_pop, heap_push
-from prism_plan.maps.connectivity import SQRT2
+from prism_plan.core.connectivity import SQRT2
 
 #: Every move weight and heuristic value is rounded to a multiple of 2**-30 (see the module doc).
 _GRID = 2.0**30

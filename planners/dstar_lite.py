@@ -3,7 +3,7 @@
 The planner searches backward from the goal and keeps its search (g, rhs and
 the priority queue) from one call to the next.  Each call it compares the
 overlaid map with the previous call's (only inside the block the harness's change
-hint names, ``changed=``, when it gives one: see :mod:`prism_plan.changes`),
+hint names, ``changed=``, when it gives one: see :mod:`prism_plan.core.changes`),
 applies the changed cells' entry costs and repairs only the vertices whose
 outgoing moves changed (a changed cell and its neighbours), then runs
 ``ComputeShortestPath`` (the paper's Figure 3 with the key modifier ``km`` for
@@ -15,7 +15,7 @@ minimises ``c(s, s') + g(s')``, which the paper shows is a shortest path.
 
 The compiled kernels are in :mod:`planners.dstar_kernels` (exact keys, bounds checks).
 
-Moves, costs and heuristics are A*'s (:mod:`prism_plan.maps.connectivity`):
+Moves, costs and heuristics are A*'s (:mod:`prism_plan.core.connectivity`):
 4-connected (the default) or 8-connected with MovingAI's rules, Manhattan or
 octile heuristic, so its path costs equal :class:`planners.astar.AStarPlanner`'s.
 
@@ -55,9 +55,9 @@ from planners.dstar_kernels import (
     keep_route,
     update_vertex,
 )
-from prism_plan.maps.connectivity import SQRT2, check_connectivity
-from prism_plan.paths import Path
-from prism_plan.tiles import DEFAULT_COSTS, Cell, TraversalCosts
+from prism_plan.core.connectivity import SQRT2, check_connectivity
+from prism_plan.core.paths import Path
+from prism_plan.core.tiles import DEFAULT_COSTS, Cell, TraversalCosts
 
 _WARM: list[bool] = []
 

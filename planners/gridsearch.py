@@ -212,7 +212,7 @@ def walk_back(came, start, goal):
 
 def move_tables(width: int, connectivity: int):
     """(offsets, drs, dcs, lengths, side_a, side_b) arrays of the moves of :data:`MOVES` on a padded grid."""
-    from prism_plan.maps.connectivity import MOVES, step_length
+    from prism_plan.core.connectivity import MOVES, step_length
 
     moves = MOVES[connectivity]
     offsets = np.array([dr * width + dc for dr, dc in moves], np.int64)

@@ -8,9 +8,9 @@ results store.  Planners live in the ``planners`` package, world models in
 
 from __future__ import annotations
 
-from prism_plan.interfaces import MapHypothesis, Planner, PluginContext, Policy, View, WorldModel
-from prism_plan.paths import InvalidPathError, Path, validate_path
-from prism_plan.worlds import World, generate_world
+from prism_plan.contracts.interfaces import MapHypothesis, Planner, PluginContext, Policy, View, WorldModel
+from prism_plan.core.paths import InvalidPathError, Path, validate_path
+from prism_plan.core.worlds import World, generate_world
 
 __version__ = "0.1.0"
 

@@ -31,6 +31,10 @@ class UserError(ValueError):
     """A mistake in what the user asked for; the message says what is accepted."""
 
 
+class PluginRaised(RuntimeError):
+    """A plug-in raised while it ran (not the user's mistake); the message names the plug-in."""
+
+
 class Interrupted(click.ClickException):
     """Ctrl-C: the message says what was saved; exit 130."""
 
@@ -47,9 +51,6 @@ def _first_line(exc: BaseException) -> str:
 
 def user_errors(fn: F) -> F:
     """Decorate a click command with the policy above."""
-    from prism_plan.harness import UnitFailure
-    from prism_plan.navigation import PluginFailure
-
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
@@ -58,7 +59,7 @@ def user_errors(fn: F) -> F:
             raise
         except (UserError, FileNotFoundError) as exc:
             raise click.UsageError(_first_line(exc)) from None
-        except (UnitFailure, PluginFailure) as exc:
+        except PluginRaised as exc:
             if DEBUG["on"]:
                 raise
             raise click.ClickException(f"{_first_line(exc)} (rerun with prism-plan --debug for the traceback)") \

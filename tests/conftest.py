@@ -3,7 +3,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from prism_plan.worlds import generate_world
+from prism_plan.core.worlds import generate_world
 
 
 @pytest.fixture(autouse=True, scope="session")

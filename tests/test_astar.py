@@ -8,9 +8,9 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from planners.astar import AStarPlanner, DijkstraPlanner
-from prism_plan.paths import validate_path
-from prism_plan.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL, TraversalCosts
-from prism_plan.worlds import generate_world
+from prism_plan.core.paths import validate_path
+from prism_plan.core.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL, TraversalCosts
+from prism_plan.core.worlds import generate_world
 
 
 def oracle_cost(tiles: np.ndarray, start, goal, costs: TraversalCosts) -> float:

@@ -13,9 +13,9 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from planners.astar import AStarPlanner, DijkstraPlanner, _layout, padded_costs, search
-from prism_plan.paths import InvalidPathError, validate_path
-from prism_plan.tiles import EMPTY, SLIPPERY, UNKNOWN, WALL, TraversalCosts
-from prism_plan.worlds import generate_world
+from prism_plan.core.paths import InvalidPathError, validate_path
+from prism_plan.core.tiles import EMPTY, SLIPPERY, UNKNOWN, WALL, TraversalCosts
+from prism_plan.core.worlds import generate_world
 
 
 def oracle_cost_8(tiles: np.ndarray, start, goal, costs: TraversalCosts) -> float:
@@ -221,8 +221,8 @@ def test_from_context_reads_the_worlds_connectivity() -> None:
     from types import SimpleNamespace
 
     from planners.dstar_lite import DStarLitePlanner
-    from prism_plan.config import load_config
-    from prism_plan.interfaces import PluginContext, build_plugin
+    from prism_plan.runs.config import load_config
+    from prism_plan.contracts.interfaces import PluginContext, build_plugin
 
     assert build_plugin(AStarPlanner, PluginContext(load_config("paper"))).connectivity == 4
     eight = SimpleNamespace(world=SimpleNamespace(connectivity=8, size=64))

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from planners.astar import AStarPlanner, _layout, padded_costs, search
-from prism_plan.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL, TraversalCosts
-from prism_plan.worlds import generate_world
+from prism_plan.core.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL, TraversalCosts
+from prism_plan.core.worlds import generate_world
 
 
 def _reference(tiles: np.ndarray, start, goal, costs: TraversalCosts):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from planners.astar import AStarPlanner, _layout, padded_costs, search
-from prism_plan.tiles import EMPTY, GOAL, WALL, TraversalCosts
+from prism_plan.core.tiles import EMPTY, GOAL, WALL, TraversalCosts
 
 
 def _dijkstra(tiles: np.ndarray, start, goal, costs: TraversalCosts) -> float | None:

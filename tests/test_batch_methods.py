@@ -14,9 +14,9 @@ import torch
 
 from planners.dqn.checkpoints import DEFAULT_DIR, checkpoint_path, load_checkpoint
 from planners.dqn.policy import DQNGANPolicy, DQNMemoryPolicy, DQNNoMemoryPolicy
-from prism_plan.encoding import encode_input
-from prism_plan.interfaces import View
-from prism_plan.tiles import EMPTY, GOAL, NUM_CHANNELS, SLIPPERY, UNKNOWN, WALL, decode_classes
+from prism_plan.core.encoding import encode_input
+from prism_plan.contracts.interfaces import View
+from prism_plan.core.tiles import EMPTY, GOAL, NUM_CHANNELS, SLIPPERY, UNKNOWN, WALL, decode_classes
 from worldmodels.gan.config import GANConfig
 from worldmodels.gan.model import GANWorldModel, NoMemoryGANWorldModel, clamp_goal
 from worldmodels.gan.networks import generator_forward, generator_shapes, init_params

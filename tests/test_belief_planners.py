@@ -14,11 +14,11 @@ from planners.belief import AStarRiskPlanner, BeliefConfig, GoalCommitPlanner, H
 from planners.belief.astar_risk import expected_costs, plan_on_costs
 from planners.belief.beliefs import draw_samples, probs_from_samples
 from planners.belief.hindsight import costs_to_goal
-from prism_plan.encoding import one_hot
-from prism_plan.interfaces import MapHypothesis
-from prism_plan.paths import validate_path
-from prism_plan.tiles import DEFAULT_COSTS, EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
-from prism_plan.worlds import generate_world
+from prism_plan.core.encoding import one_hot
+from prism_plan.contracts.interfaces import MapHypothesis
+from prism_plan.core.paths import validate_path
+from prism_plan.core.tiles import DEFAULT_COSTS, EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
+from prism_plan.core.worlds import generate_world
 
 PLANNERS = [AStarRiskPlanner, GoalCommitPlanner, HindsightPlanner]
 IDS = ["astar-risk", "goal-commit", "hindsight"]
@@ -369,8 +369,8 @@ def test_a_misshapen_belief_is_a_clear_error(cls):
 
 @pytest.mark.parametrize("cls", PLANNERS, ids=IDS)
 def test_from_context_reads_the_belief_section(cls):
-    from prism_plan.config import load_config
-    from prism_plan.interfaces import PluginContext
+    from prism_plan.runs.config import load_config
+    from prism_plan.contracts.interfaces import PluginContext
     cfg = load_config("paper", overrides={"belief": {"commit_ratio": 0.25, "hindsight_samples": 7}})
     planner = cls.from_context(PluginContext(cfg))
     assert planner.config == BeliefConfig(commit_ratio=0.25, hindsight_samples=7)
@@ -389,9 +389,9 @@ GOLDEN = {"memory": "5c6dec08934ad23d", "centre-prior": "5710b4a0d63d7ebd", "gan
 
 @pytest.mark.parametrize("model", list(GOLDEN))
 def test_existing_conditions_rows_are_unchanged(model):
-    from prism_plan.config import Config
-    from prism_plan.navigation import run_episode
-    from prism_plan.seeds import agent_seed, rng, world_seed
+    from prism_plan.runs.config import Config
+    from prism_plan.episodes.navigation import run_episode
+    from prism_plan.core.seeds import agent_seed, rng, world_seed
     from worldmodels.centre_prior import CentrePriorWorldModel
     from worldmodels.memory_only import MemoryOnlyWorldModel
     if model == "gan":
@@ -441,7 +441,7 @@ class IndependentCellBelief:
 
 
 def _episodes(worlds, model, planner, n=15):
-    from prism_plan.navigation import run_episode
+    from prism_plan.episodes.navigation import run_episode
     return [run_episode(w, model, planner, seed=i) for i, w in enumerate(worlds[::len(worlds) // n][:n])]
 
 
@@ -461,7 +461,7 @@ def test_belief_planners_navigate_through_run_episode(worlds, cls, samples):
 @pytest.mark.parametrize("cls", PLANNERS, ids=IDS)
 @pytest.mark.parametrize("draws", [0, 8], ids=["gan-probs", "gan-repeated-draws"])
 def test_belief_planners_run_on_the_gan(worlds, cls, draws):
-    from prism_plan.config import load_config
+    from prism_plan.runs.config import load_config
     from worldmodels.gan.checkpoints import SHIPPED_DIR, generator_path
     from worldmodels.gan.model import GANWorldModel
     config = load_config("paper", overrides={"gan": {"belief_samples": draws}})
@@ -474,7 +474,7 @@ def test_belief_planners_run_on_the_gan(worlds, cls, draws):
 @pytest.mark.parametrize("cls", PLANNERS, ids=IDS)
 def test_lockstep_engine_gives_the_sequential_rows(worlds, cls):
     # Per-episode state (goal-commit's guess, hindsight's draws) must not leak between episodes.
-    from prism_plan.navigation import run_episode, run_episodes
+    from prism_plan.episodes.navigation import run_episode, run_episodes
     chosen = worlds[5::40]
     model, planner = IndependentCellBelief(0), cls(BeliefConfig(hindsight_samples=8))  # hindsight draws
     together = run_episodes(chosen, model, planner, list(range(len(chosen))))
@@ -484,8 +484,8 @@ def test_lockstep_engine_gives_the_sequential_rows(worlds, cls):
 
 @pytest.mark.parametrize("cls", PLANNERS, ids=IDS)
 def test_belief_planners_run_on_the_posterior(worlds, cls):
-    from prism_plan.config import load_config
-    from prism_plan.interfaces import PluginContext
+    from prism_plan.runs.config import load_config
+    from prism_plan.contracts.interfaces import PluginContext
     from worldmodels.posterior.model import PosteriorWorldModel
     posterior = PosteriorWorldModel.from_context(PluginContext(load_config("smoke")))
     results = _episodes(worlds, posterior, cls(), n=5)

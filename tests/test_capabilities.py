@@ -6,10 +6,10 @@ from pathlib import Path
 
 import pytest
 
-from prism_plan.capabilities import refusal, refusals, refused_conditions, runnable
-from prism_plan.config import load_config
+from prism_plan.runs.capabilities import refusal, refusals, refused_conditions, runnable
+from prism_plan.runs.config import load_config
 from prism_plan.errors import UserError
-from prism_plan.harness import build_conditions
+from prism_plan.runs.harness import build_conditions
 
 DATA = Path(__file__).parent / "data" / "movingai"
 

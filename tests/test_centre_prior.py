@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from prism_plan.interfaces import View
-from prism_plan.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
+from prism_plan.contracts.interfaces import View
+from prism_plan.core.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
 from worldmodels.centre_prior import CentrePriorWorldModel, nearest_unknown_to_centre
 
 

@@ -10,13 +10,13 @@ import pytest
 
 from planners.astar import AStarPlanner
 from planners.dstar_lite import DStarLitePlanner
-from prism_plan.changes import ChangeTracker, sensed_block
-from prism_plan.interfaces import MapHypothesis
-from prism_plan.navigation import run_episode, run_episodes
-from prism_plan.sensing import SensorConfig, visible_cells
-from prism_plan.settings import NavigationConfig
-from prism_plan.tiles import EMPTY, GOAL, UNKNOWN, WALL
-from prism_plan.worlds import generate_world
+from prism_plan.core.changes import ChangeTracker, sensed_block
+from prism_plan.contracts.interfaces import MapHypothesis
+from prism_plan.episodes.navigation import run_episode, run_episodes
+from prism_plan.core.sensing import SensorConfig, visible_cells
+from prism_plan.core.settings import NavigationConfig
+from prism_plan.core.tiles import EMPTY, GOAL, UNKNOWN, WALL
+from prism_plan.core.worlds import generate_world
 from worldmodels.memory_only import MemoryOnlyWorldModel
 
 

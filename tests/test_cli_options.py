@@ -11,10 +11,10 @@ import pytest
 from click.testing import CliRunner
 from plugin_dist import make_plugin_dist
 
-from prism_plan import registry
+from prism_plan.contracts import registry
 from prism_plan.cli import main
-from prism_plan.commands.compare import _names
-from prism_plan.config import PROFILE_NAMES
+from prism_plan.cli.commands.compare import _names
+from prism_plan.runs.config import PROFILE_NAMES
 
 
 def _commands(cmd: click.Command, path: tuple[str, ...] = ("prism-plan",)):

@@ -11,14 +11,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from prism_plan import dynamics
-from prism_plan.config import load_config
-from prism_plan.exploration import Explorer
-from prism_plan.harness import WorkUnit, planner_condition, policy_condition, run_unit
-from prism_plan.maps.connectivity import SQRT2, bfs_moves, travelled
-from prism_plan.maps.movingai import read_map
-from prism_plan.maps.source import episode_count, episode_world
-from prism_plan.tiles import WALL
+from prism_plan.core import dynamics
+from prism_plan.runs.config import load_config
+from prism_plan.core.exploration import Explorer
+from prism_plan.runs.harness import WorkUnit, planner_condition, policy_condition, run_unit
+from prism_plan.core.connectivity import SQRT2, bfs_moves, travelled
+from prism_plan.core.movingai import read_map
+from prism_plan.runs.worlds import world_source
+from prism_plan.core.tiles import WALL
 
 DATA = Path(__file__).parent / "data" / "movingai"
 TIMING = ("plan_time_s", "model_time_s", "wall_time_s")
@@ -137,7 +137,7 @@ def test_8_connected_episodes_make_only_legal_moves_on_a_tempting_map(tmp_path, 
     tiles = read_map(DATA / "tempt.map")
     tiles_moved = blocked = diagonal = 0
     for level in config.protocol.randomness_levels:
-        episodes = tuple(range(min(3, episode_count(config, level))))
+        episodes = tuple(range(min(3, world_source(config).episode_count(level))))
         for row in run_unit(WorkUnit(condition, 0, float(level), episodes), config):
             path = [tuple(p) for p in row["path"]]
             for a, b in pairwise(path):
@@ -153,7 +153,7 @@ def test_8_connected_runs_record_8_connected_shortest_paths(tmp_path):
     config = _tempt_config(tmp_path)
     tiles = read_map(DATA / "tempt.map")
     for row in run_unit(WorkUnit(planner_condition("memory", "astar"), 0, 0.0, (0, 1, 2)), config):
-        world = episode_world(config, 0.0, row["episode"])
+        world = world_source(config).world(0.0, row["episode"])
         assert tuple(row["path"][0]) == world.start
         assert row["shortest"] == bfs_moves(tiles, world.start, world.goal, 8, WALL)
 
@@ -180,7 +180,7 @@ def test_8_connected_rows_record_the_travelled_length(tmp_path):
 def test_a_version_2_database_gains_the_path_length_column(tmp_path):
     import sqlite3
 
-    from prism_plan.store import ResultsStore
+    from prism_plan.runs.store import ResultsStore
 
     old = tmp_path / "v2.sqlite"
     with ResultsStore(old):

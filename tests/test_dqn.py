@@ -11,10 +11,10 @@ from planners.dqn.config import DQNConfig
 from planners.dqn.env import NavigationEnv
 from planners.dqn.network import IN_CHANNELS, QNetwork, encode_state, encode_states, parameter_count
 from planners.dqn.replay import ReplayBuffer
-from prism_plan.dynamics import StepOutcome, reward
-from prism_plan.encoding import one_hot
-from prism_plan.tiles import EMPTY, GOAL, WALL
-from prism_plan.worlds import World
+from prism_plan.core.dynamics import StepOutcome, reward
+from prism_plan.core.encoding import one_hot
+from prism_plan.core.tiles import EMPTY, GOAL, WALL
+from prism_plan.core.worlds import World
 
 TINY = DQNConfig(episodes=4, max_steps=25, batch_size=8, learning_starts=16, train_freq=2,
                  target_sync=40, n_envs=2)

@@ -20,13 +20,13 @@ from planners.dqn.checkpoints import (
 )
 from planners.dqn.network import QNetwork
 from planners.dqn.policy import DQNGANPolicy, DQNMemoryPolicy, DQNNoMemoryPolicy
-from prism_plan import registry
+from prism_plan.contracts import registry
 from prism_plan.cli import main
-from prism_plan.cliutil import parse_seeds
-from prism_plan.config import load_config
-from prism_plan.interfaces import PluginContext, build_plugin
-from prism_plan.navigation import run_episode
-from prism_plan.worlds import generate_world
+from prism_plan.cli.options import parse_seeds
+from prism_plan.runs.config import load_config
+from prism_plan.contracts.interfaces import PluginContext, build_plugin
+from prism_plan.episodes.navigation import run_episode
+from prism_plan.core.worlds import generate_world
 
 SMOKE = {"dqn": {"episodes": 4, "max_steps": 25, "learning_starts": 16, "batch_size": 8,
                  "checkpoint_every": 2, "target_sync": 40}}
@@ -169,7 +169,7 @@ def test_cli_trains_and_rejects_bad_seeds(tmp_path):
 
 def test_dqn_gan_acts_on_the_gan_overlaid_map(trained):
     """dqn-gan: memory checkpoints fed a GAN world model's map (here an untrained generator)."""
-    from prism_plan.encoding import input_channels
+    from prism_plan.core.encoding import input_channels
     from worldmodels.gan.config import GANConfig
     from worldmodels.gan.model import GANWorldModel
     from worldmodels.gan.networks import generator_shapes, init_params

@@ -9,12 +9,12 @@ import pytest
 
 from planners.astar import AStarPlanner
 from planners.dstar_lite import DStarLitePlanner
-from prism_plan import registry
-from prism_plan.interfaces import MapHypothesis
-from prism_plan.navigation import run_episode
-from prism_plan.paths import validate_path
-from prism_plan.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
-from prism_plan.worlds import World, generate_world
+from prism_plan.contracts import registry
+from prism_plan.contracts.interfaces import MapHypothesis
+from prism_plan.episodes.navigation import run_episode
+from prism_plan.core.paths import validate_path
+from prism_plan.core.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
+from prism_plan.core.worlds import World, generate_world
 
 
 def _episode(world, connectivity: int, radius: int, rng: np.random.Generator, flips: int = 0,

@@ -7,10 +7,10 @@ import pytest
 
 from planners.dqn.config import DQNConfig
 from planners.dqn.env import NavigationEnv
-from prism_plan import dynamics
-from prism_plan.navigation import NavigationConfig, bfs_distance, run_episode
-from prism_plan.tiles import ACTIONS, EMPTY, GOAL, SLIPPERY, WALL
-from prism_plan.worlds import World, generate_world
+from prism_plan.core import dynamics
+from prism_plan.episodes.navigation import NavigationConfig, bfs_distance, run_episode
+from prism_plan.core.tiles import ACTIONS, EMPTY, GOAL, SLIPPERY, WALL
+from prism_plan.core.worlds import World, generate_world
 from worldmodels.memory_only import MemoryOnlyWorldModel
 
 

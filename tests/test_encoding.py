@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from prism_plan.encoding import encode_input, input_channels, one_hot
-from prism_plan.tiles import KNOWN_TILES, UNKNOWN
+from prism_plan.core.encoding import encode_input, input_channels, one_hot
+from prism_plan.core.tiles import KNOWN_TILES, UNKNOWN
 
 
 def test_one_hot_matches_an_elementwise_oracle():

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from planners.astar import AStarPlanner
-from prism_plan.config import load_config
-from prism_plan.harness import (
+from prism_plan.runs.config import load_config
+from prism_plan.runs.harness import (
     Condition,
     UnitFailure,
     WorkUnit,
@@ -19,10 +19,10 @@ from prism_plan.harness import (
     policy_condition,
     run_unit,
 )
-from prism_plan.interfaces import MapHypothesis
-from prism_plan.navigation import PluginFailure, run_episode, run_episodes
-from prism_plan.settings import NavigationConfig
-from prism_plan.tiles import EMPTY, GOAL, UNKNOWN
+from prism_plan.contracts.interfaces import MapHypothesis
+from prism_plan.episodes.navigation import PluginFailure, run_episode, run_episodes
+from prism_plan.core.settings import NavigationConfig
+from prism_plan.core.tiles import EMPTY, GOAL, UNKNOWN
 from worldmodels.centre_prior import CentrePriorWorldModel
 from worldmodels.memory_only import MemoryOnlyWorldModel
 
@@ -64,8 +64,8 @@ def test_the_gan_gives_the_sequential_rows_with_its_resamples_drawn_ahead(condit
 def test_an_ompl_episode_does_not_depend_on_the_episodes_interleaved_with_it(worlds, name):
     # Every OMPL query seeds OMPL's process-global seed generator from its episode and index, so
     # the lockstep engine may interleave OMPL episodes; with the seed per episode it could not.
-    from prism_plan.harness import lockstep_safe
-    from prism_plan.registry import load
+    from prism_plan.runs.harness import lockstep_safe
+    from prism_plan.contracts.registry import load
 
     cls = load("planner", name)
     planner = cls()
@@ -210,7 +210,7 @@ def test_the_built_plugin_cache_knows_the_configuration():
 
 
 def test_a_plugin_failure_in_a_unit_names_the_condition(monkeypatch):
-    from prism_plan import harness
+    from prism_plan.runs import harness
 
     condition = Condition("raising+astar", "raising", "astar", "planner")
     config = load_config("paper")

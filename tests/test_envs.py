@@ -16,13 +16,13 @@ from gymnasium.utils.env_checker import check_env
 from planners.dqn.config import DQNConfig
 from planners.dqn.env import NavigationEnv
 from planners.dqn.network import encode_state
-from prism_plan import dynamics
+from prism_plan.core import dynamics
 from prism_plan.envs import ENV_ID, PrismNavEnv
 from prism_plan.envs import render as render_mod
-from prism_plan.interfaces import MapHypothesis
-from prism_plan.navigation import bfs_distance
-from prism_plan.tiles import EMPTY, GOAL, UNKNOWN
-from prism_plan.worlds import generate_world
+from prism_plan.contracts.interfaces import MapHypothesis
+from prism_plan.episodes.navigation import bfs_distance
+from prism_plan.core.tiles import EMPTY, GOAL, UNKNOWN
+from prism_plan.core.worlds import generate_world
 
 
 @pytest.mark.parametrize("kwargs", [{"observation": "memory"}, {"observation": "no-memory"},

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from planners.astar import AStarPlanner
-from prism_plan.navigation import PluginFailure, run_episode, run_episodes
+from prism_plan.episodes.navigation import PluginFailure, run_episode, run_episodes
 from worldmodels.memory_only import MemoryOnlyWorldModel
 
 

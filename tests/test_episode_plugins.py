@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from planners.astar import AStarPlanner
-from prism_plan.navigation import bfs_distance, run_episode
-from prism_plan.tiles import EMPTY, WALL
+from prism_plan.episodes.navigation import bfs_distance, run_episode
+from prism_plan.core.tiles import EMPTY, WALL
 from worldmodels.memory_only import MemoryOnlyWorldModel
 
 
@@ -82,8 +82,8 @@ class _Alternating:
         self.guesses = []
 
     def predict(self, view, rng):
-        from prism_plan.interfaces import MapHypothesis
-        from prism_plan.tiles import GOAL, UNKNOWN
+        from prism_plan.contracts.interfaces import MapHypothesis
+        from prism_plan.core.tiles import GOAL, UNKNOWN
 
         tiles = np.where(view.memory == UNKNOWN, EMPTY, view.memory)
         if not (view.memory == GOAL).any():
@@ -128,7 +128,7 @@ class _Plain:
         self.calls = 0
 
     def predict(self, view, rng):
-        from prism_plan.interfaces import MapHypothesis
+        from prism_plan.contracts.interfaces import MapHypothesis
 
         self.calls += 1
         return MapHypothesis(tiles=np.zeros_like(view.memory))  # ignores memory entirely
@@ -145,7 +145,7 @@ class _MapSpy(AStarPlanner):
 
 
 def test_a_model_without_hooks_is_deterministic_and_overlaid_with_memory(worlds):
-    from prism_plan.sensing import visible_cells
+    from prism_plan.core.sensing import visible_cells
 
     for i, w in enumerate(worlds[100:160]):
         model, spy = _Plain(), _MapSpy()
@@ -165,7 +165,7 @@ def test_a_model_without_hooks_is_deterministic_and_overlaid_with_memory(worlds)
 
 
 def test_a_cap_of_zero_is_the_size_scaled_cap_the_papers_100_on_10x10(worlds):
-    from prism_plan.settings import NavigationConfig
+    from prism_plan.core.settings import NavigationConfig
 
     auto = run_episode(worlds[0], _Plain(), AStarPlanner(), seed=0, navigation=NavigationConfig(max_steps=0))
     paper = run_episode(worlds[0], _Plain(), AStarPlanner(), seed=0, navigation=NavigationConfig(max_steps=100))
@@ -188,8 +188,8 @@ class _ProbModel:
     name = "probs"
 
     def predict(self, view, rng):
-        from prism_plan.interfaces import MapHypothesis
-        from prism_plan.tiles import NUM_CHANNELS
+        from prism_plan.contracts.interfaces import MapHypothesis
+        from prism_plan.core.tiles import NUM_CHANNELS
 
         probs = np.full((NUM_CHANNELS, *view.memory.shape), 1.0 / NUM_CHANNELS)
         return MapHypothesis(tiles=np.zeros_like(view.memory), probs=probs)
@@ -218,7 +218,7 @@ class _TickingClock:
 
 
 def test_overlay_and_resample_time_count_as_model_time(monkeypatch, worlds):
-    from prism_plan import navigation
+    from prism_plan.episodes import navigation
 
     clock = _TickingClock()
     real_overlay = navigation.overlay

@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 
 from planners.astar import AStarPlanner
-from prism_plan import navigation
-from prism_plan.interfaces import MapHypothesis
-from prism_plan.navigation import bfs_distance, run_episode
-from prism_plan.sensing import SensorConfig
-from prism_plan.settings import NavigationConfig
-from prism_plan.tiles import EMPTY, GOAL, UNKNOWN, WALL, TraversalCosts
-from prism_plan.worlds import World
+from prism_plan.episodes import navigation
+from prism_plan.contracts.interfaces import MapHypothesis
+from prism_plan.episodes.navigation import bfs_distance, run_episode
+from prism_plan.core.sensing import SensorConfig
+from prism_plan.core.settings import NavigationConfig
+from prism_plan.core.tiles import EMPTY, GOAL, UNKNOWN, WALL, TraversalCosts
+from prism_plan.core.worlds import World
 from worldmodels.centre_prior import CentrePriorWorldModel
 from worldmodels.memory_only import MemoryOnlyWorldModel
 
@@ -123,7 +123,7 @@ class _Scribbler:
 
 @pytest.mark.parametrize("field", ["memory", "observation", "visible"])
 def test_a_model_that_writes_into_its_view_is_stopped_by_name(worlds, field):
-    from prism_plan.navigation import PluginFailure
+    from prism_plan.episodes.navigation import PluginFailure
 
     world = next(w for w in worlds if abs(w.start[0] - w.goal[0]) + abs(w.start[1] - w.goal[1]) >= 8)
     with pytest.raises(PluginFailure, match="world model 'scribbler' raised ValueError"):

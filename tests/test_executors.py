@@ -15,12 +15,13 @@ from pathlib import Path
 import pytest
 from plugin_dist import make_plugin_dist
 
-from prism_plan import registry
-from prism_plan.config import load_config
+from prism_plan.contracts import registry
+from prism_plan.runs.config import load_config
 from prism_plan.errors import UserError
-from prism_plan.executors import LocalExecutor, execute, open_executor
-from prism_plan.harness import WorkUnit, build_conditions
-from prism_plan.store import ResultsStore
+from prism_plan.runs.executors import LocalExecutor, open_executor
+from prism_plan.runs.harness import execute
+from prism_plan.runs.harness import WorkUnit, build_conditions
+from prism_plan.runs.store import ResultsStore
 
 TIMING = {"wall_time_s", "plan_time_s", "model_time_s"}
 
@@ -66,7 +67,7 @@ def slow_planner(tmp_path_factory) -> Path:
 def ray_cluster(slow_planner) -> str:
     """A local Ray instance with 2 CPUs, started the way ``--executor ray`` starts one; its address."""
     ray = pytest.importorskip("ray")
-    from prism_plan.executors import RayExecutor
+    from prism_plan.runs.executors import RayExecutor
 
     pool = RayExecutor(2)
     assert ray.cluster_resources()["CPU"] == 2

@@ -4,8 +4,8 @@ import random
 
 import numpy as np
 
-from prism_plan.exploration import Explorer
-from prism_plan.tiles import EXPLORATION_ORDER, WALL
+from prism_plan.core.exploration import Explorer
+from prism_plan.core.tiles import EXPLORATION_ORDER, WALL
 
 
 def _expected_choice(seed_rng: random.Random, tiles, pos, history):

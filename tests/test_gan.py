@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 import torch
 
-from prism_plan.config import load_config
-from prism_plan.interfaces import PluginContext, View
-from prism_plan.tiles import EMPTY, GOAL, UNKNOWN, WALL
+from prism_plan.runs.config import load_config
+from prism_plan.contracts.interfaces import PluginContext, View
+from prism_plan.core.tiles import EMPTY, GOAL, UNKNOWN, WALL
 from worldmodels.gan.checkpoints import CheckpointError, _atomic, generator_path, load_generator
 from worldmodels.gan.config import GANConfig
 from worldmodels.gan.losses import discriminator_loss, generator_loss, goal_terms
@@ -251,7 +251,7 @@ def test_shipped_checkpoints_load_and_say_how_they_were_made():
 
 
 def test_lidar_generator_trains_and_predicts_with_12_channels():
-    from prism_plan.sensing import SensorConfig
+    from prism_plan.core.sensing import SensorConfig
     from worldmodels.gan.evaluation import evaluate_model, make_snapshots
     sensors = SensorConfig(lidar=True)
     tr = EnsembleTrainer(dataclasses.replace(TINY, epochs=1), [1], 0, sensors=sensors)

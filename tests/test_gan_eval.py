@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from prism_plan.tiles import EMPTY, GOAL, UNKNOWN, WALL
-from prism_plan.wm_metrics import (
+from prism_plan.core.tiles import EMPTY, GOAL, UNKNOWN, WALL
+from prism_plan.metrics.worldmodel import (
     Snapshots,
     baselines,
     goal_metrics,

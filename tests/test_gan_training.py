@@ -10,8 +10,8 @@ import torch
 from click.testing import CliRunner
 
 from prism_plan.cli import main
-from prism_plan.cliutil import parse_seeds
-from prism_plan.tiles import GOAL
+from prism_plan.cli.options import parse_seeds
+from prism_plan.core.tiles import GOAL
 from worldmodels.gan.config import GANConfig
 from worldmodels.gan.data import make_samples
 from worldmodels.gan.run_state import load_state, save_state

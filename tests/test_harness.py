@@ -173,7 +173,7 @@ def test_episodes_from_other_checkpoints_are_refused_or_rerun(tmp_path):
 def test_wall_time_counts_overlapping_sessions_once(tmp_path):
     from concurrent.futures import ThreadPoolExecutor
 
-    from prism_plan.runs import covered_seconds, update_run_info
+    from prism_plan.runs.folder import covered_seconds, update_run_info
 
     assert covered_seconds([[0, 10], [5, 15], [20, 25], [21, 22]]) == 20
     assert covered_seconds([]) == 0
@@ -195,7 +195,7 @@ def test_run_json_records_each_session(reference_run):
 def test_the_database_has_a_schema_version_and_an_old_one_is_migrated(tmp_path):
     import sqlite3
 
-    from prism_plan.store import SCHEMA_VERSION, ResultsStore
+    from prism_plan.runs.store import SCHEMA_VERSION, ResultsStore
 
     old = tmp_path / "old.sqlite"
     with ResultsStore(old):

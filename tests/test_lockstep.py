@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from prism_plan.lockstep import overlay_all
-from prism_plan.memory import goal_cells, overlay
-from prism_plan.tiles import GOAL, UNKNOWN
+from prism_plan.episodes.lockstep import overlay_all
+from prism_plan.core.memory import goal_cells, overlay
+from prism_plan.core.tiles import GOAL, UNKNOWN
 
 
 def _maps(n: int, seed: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
@@ -62,13 +62,13 @@ class SwitchingModel:
         self.calls = 0
 
     def predict(self, view, rng):
-        from prism_plan.interfaces import MapHypothesis
+        from prism_plan.contracts.interfaces import MapHypothesis
 
         guess = rng.choice([0, 1, GOAL], size=view.memory.shape, p=[0.85, 0.145, 0.005])
         return MapHypothesis(tiles=np.where(view.memory == UNKNOWN, guess, view.memory))
 
     def predict_batch(self, views, rngs):
-        from prism_plan.interfaces import MapHypothesis
+        from prism_plan.contracts.interfaces import MapHypothesis
 
         self.calls += 1
         dtype = np.int32 if self.calls % 3 == 0 else np.int64
@@ -77,7 +77,7 @@ class SwitchingModel:
 
 def test_lockstep_equals_sequential_when_batching_falls_back_between_steps(worlds):
     from planners.astar import AStarPlanner
-    from prism_plan.navigation import run_episode, run_episodes
+    from prism_plan.episodes.navigation import run_episode, run_episodes
 
     # (Before the fix, a step overlaid one by one kept the goal masks of an earlier batched step, and a
     # batched resample offer compared against those: 3 of these 60 episodes went another way.)
@@ -89,7 +89,7 @@ def test_lockstep_equals_sequential_when_batching_falls_back_between_steps(world
 
 
 def test_large_maps_are_overlaid_one_by_one():
-    from prism_plan.lockstep import BATCH_CELLS
+    from prism_plan.episodes.lockstep import BATCH_CELLS
 
     side = int(BATCH_CELLS ** 0.5) + 1
     maps = [np.zeros((side, side), dtype=np.int64) for _ in range(2)]
@@ -108,7 +108,7 @@ class CoinGoalModel:
         self.calls = self.entries = 0
 
     def predict(self, view, rng):
-        from prism_plan.interfaces import MapHypothesis
+        from prism_plan.contracts.interfaces import MapHypothesis
 
         tiles = np.where(view.memory == UNKNOWN, 0, view.memory)
         cell = (9, 9) if rng.random() < 0.5 else tuple(rng.integers(0, 10, 2))
@@ -124,7 +124,7 @@ class CoinGoalModel:
 
 def test_resamples_drawn_ahead_leave_every_generator_where_drawing_alone_would(worlds):
     from planners.astar import AStarPlanner
-    from prism_plan.navigation import run_episode, run_episodes
+    from prism_plan.episodes.navigation import run_episode, run_episodes
 
     batch = worlds[:40]
     model = CoinGoalModel()
@@ -154,7 +154,7 @@ class CyclingPolicy:
 @pytest.mark.parametrize(("actions", "connectivity"), [((0, 2, 1, 3, 2), 4), ((4, 0, 7, 2, 5, 6, 1), 8)],
                          ids=["4-connected", "8-connected"])
 def test_policy_moves_batched_or_not_are_the_single_episode_moves(worlds, actions, connectivity):
-    from prism_plan.navigation import run_episode, run_episodes
+    from prism_plan.episodes.navigation import run_episode, run_episodes
     from worldmodels.memory_only import MemoryOnlyWorldModel
 
     batch = worlds[::15]
@@ -167,7 +167,7 @@ def test_policy_moves_batched_or_not_are_the_single_episode_moves(worlds, action
 
 @pytest.mark.parametrize("bad", [-1, 4], ids=["minus-1", "4-on-a-4-connected-grid"])
 def test_an_action_outside_the_grid_rules_fails_in_lockstep_as_alone(worlds, bad):
-    from prism_plan.navigation import PluginFailure, run_episode, run_episodes
+    from prism_plan.episodes.navigation import PluginFailure, run_episode, run_episodes
     from worldmodels.memory_only import MemoryOnlyWorldModel
 
     policy = CyclingPolicy((0, bad))
@@ -187,7 +187,7 @@ class TwoPassModel(CoinGoalModel):
     draws_in_order = None
 
     def predict_batch(self, views, rngs):
-        from prism_plan.interfaces import MapHypothesis
+        from prism_plan.contracts.interfaces import MapHypothesis
 
         self.calls += 1
         coins = [r.random() < 0.5 for r in rngs]
@@ -207,7 +207,7 @@ class TwoPassModel(CoinGoalModel):
 
 def test_a_model_that_does_not_declare_draws_in_order_resamples_round_by_round(worlds):
     from planners.astar import AStarPlanner
-    from prism_plan.navigation import run_episode, run_episodes
+    from prism_plan.episodes.navigation import run_episode, run_episodes
 
     # Its draws would change if the engine asked for a step's resamples in one call.
     batch = worlds[:40]

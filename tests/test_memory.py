@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from prism_plan.memory import Memory, goal_cells, overlay
-from prism_plan.sensing import Observation, SensorConfig, sense
-from prism_plan.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
+from prism_plan.core.memory import Memory, goal_cells, overlay
+from prism_plan.core.sensing import Observation, SensorConfig, sense
+from prism_plan.core.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
 
 
 def _observation(shape, cells: dict) -> Observation:

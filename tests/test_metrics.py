@@ -8,7 +8,7 @@ import statistics
 
 import pytest
 
-from prism_plan.metrics import (
+from prism_plan.metrics.summary import (
     aggregate,
     estimate_metrics,
     level_key,

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from planners.astar import AStarPlanner
-from prism_plan.maps.movingai import MapFormatError, read_map, read_scenarios, write_map
-from prism_plan.tiles import EMPTY, SLIPPERY, WALL
+from prism_plan.core.movingai import MapFormatError, read_map, read_scenarios, write_map
+from prism_plan.core.tiles import EMPTY, SLIPPERY, WALL
 
 DATA = Path(__file__).parent / "data" / "movingai"
 SCENARIOS = ["corners.scen", "rooms.scen", "crlf.scen"]
@@ -125,7 +125,7 @@ def test_bad_scenarios_name_file_and_line(tmp_path, scen, line, message) -> None
 
 
 def test_rooms_map_is_seeded_and_mostly_connected() -> None:
-    from prism_plan.maps.synthetic import largest_component, rooms_map
+    from prism_plan.core.synthetic import largest_component, rooms_map
 
     a, b, c = rooms_map(96, 1), rooms_map(96, 1), rooms_map(96, 2)
     np.testing.assert_array_equal(a, b)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from planners.astar import AStarPlanner
-from prism_plan.navigation import NavigationConfig, bfs_distance, run_episode
+from prism_plan.episodes.navigation import NavigationConfig, bfs_distance, run_episode
 from worldmodels.centre_prior import CentrePriorWorldModel
 from worldmodels.memory_only import MemoryOnlyWorldModel
 
@@ -70,7 +70,7 @@ def test_failed_episodes_count_the_cap():
     tiles = np.ones((5, 5), dtype=int)
     tiles[0, :] = 0
     tiles[4, 4] = 3
-    from prism_plan.worlds import World
+    from prism_plan.core.worlds import World
 
     w = World(tiles=tiles, start=(0, 0), goal=(4, 4))
     r = run_episode(w, MemoryOnlyWorldModel(), AStarPlanner(), seed=0, navigation=NavigationConfig(max_steps=30))

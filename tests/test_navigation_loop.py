@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from planners.astar import AStarPlanner
-from prism_plan.interfaces import MapHypothesis
-from prism_plan.navigation import NavigationConfig, run_episode
-from prism_plan.sensing import visible_cells
-from prism_plan.tiles import EMPTY, GOAL, UNKNOWN
+from prism_plan.contracts.interfaces import MapHypothesis
+from prism_plan.episodes.navigation import NavigationConfig, run_episode
+from prism_plan.core.sensing import visible_cells
+from prism_plan.core.tiles import EMPTY, GOAL, UNKNOWN
 from worldmodels.memory_only import MemoryOnlyWorldModel
 
 

@@ -9,9 +9,9 @@ import pytest
 
 from planners.ompl.grid import rasterise, reachable, remove_loops, repair, traverse
 from planners.ompl.space import GridState, segment_cost
-from prism_plan.paths import InvalidPathError, validate_path
-from prism_plan.tiles import DEFAULT_COSTS, WALL
-from prism_plan.worlds import generate_world
+from prism_plan.core.paths import InvalidPathError, validate_path
+from prism_plan.core.tiles import DEFAULT_COSTS, WALL
+from prism_plan.core.worlds import generate_world
 
 
 def _free_and_cost(tiles: np.ndarray) -> tuple[bytearray, list[float]]:

@@ -12,12 +12,12 @@ import pytest
 from planners.astar import AStarPlanner
 from planners.ompl import KPIECE1, LBKPIECE1, PRM, FMTstar, RRTConnect, RRTstar
 from planners.ompl_config import OMPLConfig
-from prism_plan import registry
-from prism_plan.config import load_config
-from prism_plan.interfaces import PluginContext, build_plugin
-from prism_plan.paths import validate_path
-from prism_plan.tiles import GOAL, WALL
-from prism_plan.worlds import generate_world
+from prism_plan.contracts import registry
+from prism_plan.runs.config import load_config
+from prism_plan.contracts.interfaces import PluginContext, build_plugin
+from prism_plan.core.paths import validate_path
+from prism_plan.core.tiles import GOAL, WALL
+from prism_plan.core.worlds import generate_world
 
 OMPL_NAMES = [n for n in registry.names("planner") if n.startswith("ompl-")]
 OPTIMIZING = {"ompl-rrtstar", "ompl-prmstar", "ompl-bitstar", "ompl-fmtstar"}
@@ -154,7 +154,7 @@ def test_bad_ompl_settings_are_rejected(bad: dict, match: str) -> None:
 
 def test_no_console_output_and_no_leak_report_at_exit() -> None:
     code = ("import numpy as np\n"
-            "from prism_plan.worlds import generate_world\n"
+            "from prism_plan.core.worlds import generate_world\n"
             "from planners.ompl import RRTstar, PRM\n"
             "w = generate_world(10, 1.0, np.random.default_rng(0))\n"
             "for cls in (RRTstar, PRM):\n"

@@ -12,7 +12,8 @@ import pytest
 from click.testing import CliRunner
 from plugin_dist import make_plugin_dist
 
-from prism_plan import outcomes, registry
+from prism_plan.episodes import outcomes
+from prism_plan.contracts import registry
 from prism_plan.cli import main
 
 BAD_PLANNERS = """

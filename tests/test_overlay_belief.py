@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from prism_plan.interfaces import MapHypothesis
-from prism_plan.memory import overlay_belief
-from prism_plan.tiles import EMPTY, GOAL, NUM_CHANNELS, SLIPPERY, UNKNOWN, WALL
+from prism_plan.contracts.interfaces import MapHypothesis
+from prism_plan.core.memory import overlay_belief
+from prism_plan.core.tiles import EMPTY, GOAL, NUM_CHANNELS, SLIPPERY, UNKNOWN, WALL
 
 
 def _belief(seed: int, shape=(4, 5), k: int = 3) -> MapHypothesis:

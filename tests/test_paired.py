@@ -7,9 +7,9 @@ import itertools
 import numpy as np
 import pytest
 
-from prism_plan.metrics import level_key, summarise
+from prism_plan.metrics.summary import level_key, summarise
 from prism_plan.reporting.paired import PairingError, format_tables, main, paired_differences
-from prism_plan.store import DB_NAME, EpisodeRecord, ResultsStore
+from prism_plan.runs.store import DB_NAME, EpisodeRecord, ResultsStore
 
 CAP = 100
 

@@ -3,8 +3,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from prism_plan.paths import InvalidPathError, Path, validate_path
-from prism_plan.tiles import SLIPPERY, WALL
+from prism_plan.core.paths import InvalidPathError, Path, validate_path
+from prism_plan.core.tiles import SLIPPERY, WALL
 
 TILES = np.zeros((4, 4), dtype=int)
 TILES[1, 1] = WALL

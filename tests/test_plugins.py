@@ -26,7 +26,7 @@ class NoGoalModel:
     stochastic = False
     def predict(self, view, rng):
         import numpy as np
-        from prism_plan.interfaces import MapHypothesis
+        from prism_plan.contracts.interfaces import MapHypothesis
         return MapHypothesis(tiles=np.where(view.memory < 0, 1, view.memory))
 """
 
@@ -76,7 +76,7 @@ def test_a_duplicate_name_is_an_error_naming_both_distributions(tmp_path):
 
 def test_discovery_is_lazy_and_unknown_names_list_the_known(plugin, monkeypatch):
     monkeypatch.syspath_prepend(str(plugin))
-    from prism_plan import registry
+    from prism_plan.contracts import registry
 
     registry.clear_cache()
     try:
@@ -106,7 +106,7 @@ from typing import Any, ClassVar
 import click
 import numpy as np
 
-from prism_plan.interfaces import MapHypothesis
+from prism_plan.contracts.interfaces import MapHypothesis
 
 
 @dataclass(frozen=True)
@@ -140,7 +140,7 @@ class ConfiguredModel:
 @click.option("--seeds", default="1", help="Checkpoint seeds.")
 def train(seeds):
     '''Train the configured model (a stand-in that only reports its settings).'''
-    from prism_plan.config import load_config
+    from prism_plan.runs.config import load_config
     click.echo(f"walls training {seeds} value {load_config('smoke').section('walls').wall_value}")
 """
 

@@ -2,7 +2,7 @@
 
 Oracles: :func:`worldmodels.posterior.exact.exact_posterior` enumerates the
 walk's final carved sets exactly; it is itself checked against rejection
-sampling with :func:`prism_plan.worlds.generate_world` (the generator's own
+sampling with :func:`prism_plan.core.worlds.generate_world` (the generator's own
 code), so a misreading of the generator fails one test or the other.
 """
 
@@ -14,15 +14,15 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from prism_plan.config import Config, load_config
+from prism_plan.runs.config import Config, load_config
 from prism_plan.errors import UserError
-from prism_plan.exploration import Explorer
-from prism_plan.interfaces import PluginContext, View
-from prism_plan.memory import Memory
-from prism_plan.registry import load
-from prism_plan.sensing import SensorConfig, sense
-from prism_plan.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
-from prism_plan.worlds import WorldConfig, generate_world, place_goal
+from prism_plan.core.exploration import Explorer
+from prism_plan.contracts.interfaces import PluginContext, View
+from prism_plan.core.memory import Memory
+from prism_plan.contracts.registry import load
+from prism_plan.core.sensing import SensorConfig, sense
+from prism_plan.core.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
+from prism_plan.core.worlds import WorldConfig, generate_world, place_goal
 from worldmodels.posterior import PosteriorConfig, PosteriorWorldModel
 from worldmodels.posterior.exact import exact_posterior
 from worldmodels.posterior.walk import goal_prior

@@ -16,11 +16,11 @@ import pytest
 from click.testing import CliRunner
 
 from prism_plan.cli import main
-from prism_plan.config import load_config, to_dict
-from prism_plan.metrics import summarise
+from prism_plan.runs.config import load_config, to_dict
+from prism_plan.metrics.summary import summarise
 from prism_plan.reporting import LOG_NAME, write_report
-from prism_plan.runs import open_run, require_run
-from prism_plan.store import ResultsStore
+from prism_plan.runs.folder import open_run, require_run
+from prism_plan.runs.store import ResultsStore
 
 EVIL = "<script>alert(1)</script>"
 MATHTEXT = "odd$\\frac{na$me"
@@ -352,7 +352,7 @@ def test_benchmark_report_of_a_paper_size_run(smoke_run, tmp_path):
     for summary.json), in the same process.  Run with: pytest -m benchmark -k report -s"""
     import time
 
-    from prism_plan.seeds import world_seed
+    from prism_plan.core.seeds import world_seed
 
     out = tmp_path / "paper-size"
     out.mkdir()

@@ -12,17 +12,17 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from prism_plan.capabilities import runnable
+from prism_plan.runs.capabilities import runnable
 from prism_plan.cli import main
-from prism_plan.config import ConfigError, load_config
+from prism_plan.runs.config import ConfigError, load_config
 from prism_plan.errors import UserError
-from prism_plan.gridsize import supports
-from prism_plan.harness import WorkUnit, build, build_conditions, planner_condition, run_unit
-from prism_plan.navigation import run_episode
-from prism_plan.scaling import condition_metrics
-from prism_plan.settings import NavigationConfig, auto_step_cap
-from prism_plan.tiles import EMPTY, GOAL, WALL
-from prism_plan.worlds import World, protocol_world
+from prism_plan.contracts.gridsize import supports
+from prism_plan.runs.harness import WorkUnit, build, build_conditions, planner_condition, run_unit
+from prism_plan.episodes.navigation import run_episode
+from prism_plan.runs.scaling import condition_metrics
+from prism_plan.core.settings import NavigationConfig, auto_step_cap
+from prism_plan.core.tiles import EMPTY, GOAL, WALL
+from prism_plan.core.worlds import World, protocol_world
 
 # -- the step cap ----------------------------------------------------------------------------
 

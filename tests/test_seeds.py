@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from prism_plan import seeds
-from prism_plan.seeds import agent_seed, derive_seed, rng, world_seed
+from prism_plan.core import seeds
+from prism_plan.core.seeds import agent_seed, derive_seed, rng, world_seed
 
 # Recorded from the code that produced reports/paper (base seed 0).  A change
 # here means every world and every agent decision of the shipped results moves.

@@ -3,10 +3,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from prism_plan.encoding import encode_input, one_hot
-from prism_plan.memory import Memory, overlay
-from prism_plan.sensing import SensorConfig, bresenham, lidar_scan, sense, visible_cells
-from prism_plan.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
+from prism_plan.core.encoding import encode_input, one_hot
+from prism_plan.core.memory import Memory, overlay
+from prism_plan.core.sensing import SensorConfig, bresenham, lidar_scan, sense, visible_cells
+from prism_plan.core.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
 
 
 def test_bresenham_endpoints_and_connectivity():

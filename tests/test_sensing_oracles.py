@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from prism_plan.sensing import (
+from prism_plan.core.sensing import (
     LIDAR_DIRECTIONS,
     SensorConfig,
     bresenham,
@@ -13,7 +13,7 @@ from prism_plan.sensing import (
     sense,
     visible_cells,
 )
-from prism_plan.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
+from prism_plan.core.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
 
 TARGETS = [(dr, dc) for dr in range(-4, 5) for dc in range(-4, 5)]
 

@@ -8,12 +8,12 @@ from safetensors import safe_open
 
 from planners.dqn.checkpoints import DEFAULT_DIR, checkpoint_path, load_checkpoint, read_sidecar
 from planners.dqn.policy import DQNMemoryPolicy, DQNNoMemoryPolicy
-from prism_plan import registry
-from prism_plan.config import load_config
-from prism_plan.interfaces import PluginContext, build_plugin
-from prism_plan.navigation import run_episode
-from prism_plan.seeds import rng, world_seed
-from prism_plan.worlds import generate_world
+from prism_plan.contracts import registry
+from prism_plan.runs.config import load_config
+from prism_plan.contracts.interfaces import PluginContext, build_plugin
+from prism_plan.episodes.navigation import run_episode
+from prism_plan.core.seeds import rng, world_seed
+from prism_plan.core.worlds import generate_world
 from worldmodels.memory_only import MemoryOnlyWorldModel
 
 DQN = [(kind, seed) for kind in ("memory", "no-memory") for seed in range(1, 6)]

@@ -11,11 +11,11 @@ import torch
 from click.testing import CliRunner
 
 from prism_plan.cli import main
-from prism_plan.config import load_config
-from prism_plan.interfaces import PluginContext
-from prism_plan.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
-from prism_plan.wm_eval import views
-from prism_plan.wm_metrics import make_snapshots
+from prism_plan.runs.config import load_config
+from prism_plan.contracts.interfaces import PluginContext
+from prism_plan.core.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
+from prism_plan.metrics.wm_eval import views
+from prism_plan.metrics.worldmodel import make_snapshots
 from worldmodels.unet import belief
 from worldmodels.unet.checkpoints import SHIPPED_DIR
 from worldmodels.unet.config import UNetConfig

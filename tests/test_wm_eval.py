@@ -9,10 +9,10 @@ import pytest
 from click.testing import CliRunner
 
 from prism_plan.cli import main
-from prism_plan.interfaces import MapHypothesis
-from prism_plan.tiles import GOAL, UNKNOWN, WALL
-from prism_plan.wm_eval import evaluate
-from prism_plan.wm_metrics import baselines, make_snapshots, one_hot5, pool_reliability
+from prism_plan.contracts.interfaces import MapHypothesis
+from prism_plan.core.tiles import GOAL, UNKNOWN, WALL
+from prism_plan.metrics.wm_eval import evaluate
+from prism_plan.metrics.worldmodel import baselines, make_snapshots, one_hot5, pool_reliability
 from worldmodels.centre_prior import CentrePriorWorldModel
 
 LEVELS = (0.0, 0.5, 1.0)

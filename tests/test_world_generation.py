@@ -7,9 +7,9 @@ import hashlib
 import numpy as np
 import pytest
 
-from prism_plan.seeds import rng, world_seed
-from prism_plan.tiles import EMPTY, GOAL, SLIPPERY, WALL
-from prism_plan.worlds import WorldConfig, generate_world, goal_offset, place_goal
+from prism_plan.core.seeds import rng, world_seed
+from prism_plan.core.tiles import EMPTY, GOAL, SLIPPERY, WALL
+from prism_plan.core.worlds import WorldConfig, generate_world, goal_offset, place_goal
 
 LEVELS = (0.0, 0.25, 0.5, 0.75, 1.0)
 

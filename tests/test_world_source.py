@@ -11,11 +11,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from prism_plan.config import ConfigError, load_config
-from prism_plan.harness import WorkUnit, planner_condition, run_unit
-from prism_plan.maps import source
-from prism_plan.maps.movingai import read_map
-from prism_plan.tiles import GOAL, UNKNOWN
+from prism_plan.runs.config import ConfigError, load_config
+from prism_plan.runs.harness import WorkUnit, planner_condition, run_unit
+from prism_plan.core import sources as source
+from prism_plan.runs import worlds
+from prism_plan.runs.worlds import world_source
+from prism_plan.core.movingai import read_map
+from prism_plan.core.tiles import GOAL, UNKNOWN
 
 DATA = Path(__file__).parent / "data" / "movingai"
 TIMING = {"wall_time_s", "plan_time_s", "model_time_s"}
@@ -50,9 +52,9 @@ def test_episodes_take_start_and_goal_from_the_scenarios_of_their_bucket_range(t
     for i, level in enumerate(sorted(levels)):
         mine = set(buckets[i * len(buckets) // len(levels):(i + 1) * len(buckets) // len(levels)])
         expected = [s for s in scen if s[0] in mine]
-        assert source.episode_count(config, level) == len(expected)
+        assert world_source(config).episode_count(level) == len(expected)
         for e, (_, start, goal, optimal) in enumerate(expected):
-            world = source.episode_world(config, level, e)
+            world = world_source(config).world(level, e)
             assert (world.start, world.goal) == (start, goal)
             assert world.tiles[goal] == GOAL and (world.tiles == GOAL).sum() == 1
             rest = np.ones(true_map.shape, dtype=bool)
@@ -65,7 +67,7 @@ def test_episodes_take_start_and_goal_from_the_scenarios_of_their_bucket_range(t
 
 def test_a_level_plays_at_most_episodes_per_level(tmp_path):
     config = load_config("paper", _config_file(tmp_path, "[protocol]\nepisodes_per_level = 3\n"))
-    assert [source.episode_count(config, lv) for lv in config.protocol.randomness_levels] == [3] * 5
+    assert [world_source(config).episode_count(lv) for lv in config.protocol.randomness_levels] == [3] * 5
 
 
 @pytest.mark.parametrize(("optimal", "factor", "extra", "cap"), [
@@ -84,7 +86,7 @@ class NoPlanner:
 
 
 def test_an_episode_stops_at_its_own_scenario_cap_and_failures_count_it(tmp_path, monkeypatch):
-    from prism_plan import harness
+    from prism_plan.runs import harness
 
     config = load_config("paper", _config_file(tmp_path, "scenario_cap_factor = 1.0\nscenario_cap_extra = 2\n"))
     real = harness.build
@@ -92,10 +94,10 @@ def test_an_episode_stops_at_its_own_scenario_cap_and_failures_count_it(tmp_path
                         else real(kind, name, cfg, est))
     level = 1.0
     rows = run_unit(WorkUnit(planner_condition("memory", "astar"), 0, level,
-                             tuple(range(source.episode_count(config, level)))), config)
+                             tuple(range(world_source(config).episode_count(level)))), config)
     failures = 0
     for row in rows:
-        cap = source.episode_world(config, level, row["episode"]).max_steps
+        cap = world_source(config).world(level, row["episode"]).max_steps
         assert row["steps"] <= cap
         if not row["success"]:
             failures += 1
@@ -104,15 +106,15 @@ def test_an_episode_stops_at_its_own_scenario_cap_and_failures_count_it(tmp_path
 
 
 def test_the_goal_is_known_from_the_first_step_unless_switched_off(tmp_path):
-    from prism_plan.navigation import Episode
-    from prism_plan.sensing import SensorConfig
-    from prism_plan.settings import NavigationConfig
-    from prism_plan.tiles import TraversalCosts
+    from prism_plan.episodes.navigation import Episode
+    from prism_plan.core.sensing import SensorConfig
+    from prism_plan.core.settings import NavigationConfig
+    from prism_plan.core.tiles import TraversalCosts
     from worldmodels.memory_only import MemoryOnlyWorldModel
 
     for known in (True, False):
         config = load_config("paper", _config_file(tmp_path, f"scenario_goal_known = {str(known).lower()}\n"))
-        world = source.episode_world(config, 1.0, 0)
+        world = world_source(config).world(1.0, 0)
         ep = Episode(world, MemoryOnlyWorldModel(), NoPlanner(), 0, kind="planner", navigation=NavigationConfig(),
                      sensors=SensorConfig(), costs=TraversalCosts())
         view = ep.observe()
@@ -128,7 +130,7 @@ def test_relative_paths_are_read_from_the_config_files_folder(tmp_path):
     cfg.write_text('[world]\nsource = "movingai"\nmap = "rooms.map"\nscenarios = "rooms.scen"\n')
     config = load_config("paper", cfg)
     assert config.world.map == str((folder / "rooms.map").resolve())
-    assert source.load(config).shape == (24, 40)
+    assert world_source(config).shape == (24, 40)
 
 
 @pytest.mark.parametrize(("body", "message"), [
@@ -219,7 +221,7 @@ def test_the_report_of_a_movingai_run_names_bucket_ranges_and_no_paper_values(te
     tmp, _, full = tempt_run
     html = (full / "index.html").read_text()
     assert "Levels are scenario bucket ranges" in html and "tempt.map" in html
-    labels = source.level_labels(load_config("paper", tmp / "t.toml"))
+    labels = worlds.level_labels(load_config("paper", tmp / "t.toml"))
     assert labels[0.0] == "bucket 0" and labels[1.0] == "buckets 5-6"  # 7 buckets over 5 levels: 1,1,2,1,2
     assert all(f"{v:.2f}: {lab}" in html for v, lab in labels.items())
     assert "Goal randomness 0.00" not in html and 'class="paper"' not in html
@@ -252,21 +254,21 @@ def test_a_run_folder_refuses_a_changed_scenario_file(tmp_path):
 
 
 def test_generated_worlds_are_kept_read_only_per_process_and_are_the_protocol_cases(monkeypatch):
-    from prism_plan.worlds import protocol_world
+    from prism_plan.core.worlds import protocol_world
 
     # An empty cache: earlier tests of the process (test_executors.py's units) fill it.
     monkeypatch.setattr(source, "_generated", {})
     monkeypatch.setattr(source, "_generated_cells", 0)
     config = load_config("paper")
-    first = source.episode_world(config, 0.5, 3)
-    assert source.episode_world(config, 0.5, 3) is first  # kept: later units do not regenerate it
+    first = world_source(config).world(0.5, 3)
+    assert world_source(config).world(0.5, 3) is first  # kept: later units do not regenerate it
     fresh = protocol_world(0.5, 3, config.protocol.seed, config.world)
     assert np.array_equal(first.tiles, fresh.tiles) and (first.start, first.goal) == (fresh.start, fresh.goal)
     assert not first.tiles.flags.writeable  # shared by every episode that plays it
     other_seed = load_config("paper", overrides={"protocol": {"seed": 7}})
-    assert not np.array_equal(source.episode_world(other_seed, 0.5, 3).tiles, first.tiles)
+    assert not np.array_equal(world_source(other_seed).world(0.5, 3).tiles, first.tiles)
     # Past the cell budget the kept worlds are dropped, and the next ones kept again.
     monkeypatch.setattr(source, "WORLD_CACHE_CELLS", 250)
-    worlds = [source.episode_world(config, 0.25, e) for e in range(5)]
+    worlds = [world_source(config).world(0.25, e) for e in range(5)]
     assert source._generated_cells <= 250
-    assert source.episode_world(config, 0.25, 4) is worlds[4]
+    assert world_source(config).world(0.25, 4) is worlds[4]

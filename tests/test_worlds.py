@@ -3,9 +3,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from prism_plan.navigation import bfs_distance
-from prism_plan.tiles import EMPTY, GOAL, SLIPPERY, WALL
-from prism_plan.worlds import WorldConfig, generate_world, goal_offset
+from prism_plan.episodes.navigation import bfs_distance
+from prism_plan.core.tiles import EMPTY, GOAL, SLIPPERY, WALL
+from prism_plan.core.worlds import WorldConfig, generate_world, goal_offset
 
 
 @pytest.mark.parametrize("size", [5, 10, 16, 32], ids=lambda s: f"size{s}")

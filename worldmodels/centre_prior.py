@@ -5,16 +5,16 @@ cell nearest the grid's centre cell ``(H // 2, W // 2)`` (where the generator
 puts the goal at randomness 0) is taken as the goal: Euclidean distance, ties
 broken in row-major order.  Once the goal is in memory the prior adds none.
 
-``nearest_unknown_to_centre`` lives in :mod:`prism_plan.memory` (Table 2's centre-goal row uses it too).
+``nearest_unknown_to_centre`` lives in :mod:`prism_plan.core.memory` (Table 2's centre-goal row uses it too).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from prism_plan.interfaces import MapHypothesis, View
-from prism_plan.memory import nearest_unknown_to_centre
-from prism_plan.tiles import EMPTY, GOAL, UNKNOWN
+from prism_plan.contracts.interfaces import MapHypothesis, View
+from prism_plan.core.memory import nearest_unknown_to_centre
+from prism_plan.core.tiles import EMPTY, GOAL, UNKNOWN
 
 
 class CentrePriorWorldModel:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from prism_plan.interfaces import MapHypothesis, View
+from prism_plan.contracts.interfaces import MapHypothesis, View
 
 
 class MemoryOnlyWorldModel:

@@ -1,4 +1,4 @@
-"""What the belief planners read from a :class:`~prism_plan.interfaces.MapHypothesis`.
+"""What the belief planners read from a :class:`~prism_plan.contracts.interfaces.MapHypothesis`.
 
 One place for the readings all three planners share: class probabilities from
 whatever the world model supplies (its ``probs``; else the frequencies of its
@@ -15,8 +15,8 @@ from functools import cache
 import numpy as np
 from scipy import ndimage
 
-from prism_plan.interfaces import MapHypothesis
-from prism_plan.tiles import (
+from prism_plan.contracts.interfaces import MapHypothesis
+from prism_plan.core.tiles import (
     EMPTY,
     GOAL,
     KNOWN_TILES,
@@ -106,7 +106,7 @@ def draw_samples(probs: np.ndarray, k: int, rng: np.random.Generator) -> np.ndar
 
     The goal cell is drawn from :func:`goal_distribution`; every other cell's class
     independently from its non-goal probabilities renormalised (the fifth channel
-    reads as empty, as in :func:`prism_plan.tiles.decode_classes`).  Cells are
+    reads as empty, as in :func:`prism_plan.core.tiles.decode_classes`).  Cells are
     independent given the probabilities: a drawn map need not connect start and goal.
     """
     h, w = probs.shape[1:]

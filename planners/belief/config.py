@@ -38,5 +38,5 @@ class BeliefConfig:
 
 
 def belief_config(context: Any) -> BeliefConfig:
-    """The ``[belief]`` section of a :class:`~prism_plan.interfaces.PluginContext`'s configuration."""
+    """The ``[belief]`` section of a :class:`~prism_plan.contracts.interfaces.PluginContext`'s configuration."""
     return context.config.section("belief")

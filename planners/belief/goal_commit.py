@@ -43,9 +43,9 @@ from planners.belief.beliefs import (
     reachable,
 )
 from planners.belief.config import BeliefConfig, belief_config
-from prism_plan.interfaces import MapHypothesis, PluginContext
-from prism_plan.paths import Path
-from prism_plan.tiles import DEFAULT_COSTS, GOAL, UNKNOWN, WALL, Cell, TraversalCosts
+from prism_plan.contracts.interfaces import MapHypothesis, PluginContext
+from prism_plan.core.paths import Path
+from prism_plan.core.tiles import DEFAULT_COSTS, GOAL, UNKNOWN, WALL, Cell, TraversalCosts
 
 
 class GoalCommitPlanner:

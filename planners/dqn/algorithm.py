@@ -27,11 +27,11 @@ from planners.dqn.config import DQNConfig
 from planners.dqn.env import NavigationEnv
 from planners.dqn.network import INPUTS, QNetwork, encode_states
 from planners.dqn.replay import ReplayBuffer
-from prism_plan.cliutil import resolve_device
+from prism_plan.contracts.devices import resolve_device
 from prism_plan.errors import UserError
-from prism_plan.seeds import DQN_TRAIN, derive_seed
-from prism_plan.sensing import SensorConfig
-from prism_plan.worlds import World, WorldConfig, generate_world
+from prism_plan.core.seeds import DQN_TRAIN, derive_seed
+from prism_plan.core.sensing import SensorConfig
+from prism_plan.core.worlds import World, WorldConfig, generate_world
 
 #: DQNConfig fields that do not change what is learned (a run may resume with other values).
 NOT_LEARNING = ("episodes", "checkpoint_every", "checkpoint_dir", "target_values")

@@ -14,19 +14,22 @@ from collections import deque
 from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import torch
 
 from planners.dqn.algorithm import DQNTrainer, _plain
 from planners.dqn.checkpoints import (
+
     DEFAULT_DIR,
     checkpoint_path,
     load_training_state,
     save_checkpoint,
     save_training_state,
 )
-from prism_plan.config import Config
+
+if TYPE_CHECKING:
+    from prism_plan.runs.config import Config
 
 DEFAULT_STATE_DIR = Path("runs") / "dqn"
 

@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import click
 
-from prism_plan.cliutil import device_option, parse_seeds, profile_option
-from prism_plan.config import load_config
+from prism_plan.cli.options import device_option, parse_seeds, profile_option
+from prism_plan.runs.config import load_config
 from prism_plan.errors import UserError, user_errors
 
 

@@ -1,9 +1,9 @@
 """The DQN training environment: the paper's grid worlds, sensing and rewards.
 
-Each episode runs on a fresh generated world (:func:`prism_plan.worlds.generate_world`).
-The agent senses with :func:`prism_plan.sensing.sense` (radius 2, line of sight)
-and accumulates a :class:`prism_plan.memory.Memory`.  Moves, bumps, rewards,
-termination and truncation are :mod:`prism_plan.dynamics` (the one definition
+Each episode runs on a fresh generated world (:func:`prism_plan.core.worlds.generate_world`).
+The agent senses with :func:`prism_plan.core.sensing.sense` (radius 2, line of sight)
+and accumulates a :class:`prism_plan.core.memory.Memory`.  Moves, bumps, rewards,
+termination and truncation are :mod:`prism_plan.core.dynamics` (the one definition
 the evaluation loop also uses), with the reward values of ``DQNConfig``.
 Episodes stop at the training step cap (paper: 200).
 """
@@ -15,11 +15,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from planners.dqn.config import DQNConfig
-from prism_plan import dynamics
-from prism_plan.memory import Memory
-from prism_plan.sensing import SensorConfig, sense
-from prism_plan.tiles import Cell
-from prism_plan.worlds import World
+from prism_plan.core import dynamics
+from prism_plan.core.memory import Memory
+from prism_plan.core.sensing import SensorConfig, sense
+from prism_plan.core.tiles import Cell
+from prism_plan.core.worlds import World
 
 
 @dataclass

@@ -1,6 +1,6 @@
 """A quick look at the DQN conditions on the paper's protocol, through the harness's units of work.
 
-Same worlds and agent seeds as ``prism-plan compare`` (prism_plan.harness.run_unit),
+Same worlds and agent seeds as ``prism-plan compare`` (prism_plan.runs.harness.run_unit),
 fewer episodes if asked.  Prints per-estimate success and all-episode mean
 steps, and the mean ± SD across estimates (the paper's Table 3 statistics).
 
@@ -14,8 +14,8 @@ import statistics
 
 import torch
 
-from prism_plan.config import load_config
-from prism_plan.harness import WorkUnit, policy_condition, run_unit
+from prism_plan.runs.config import load_config
+from prism_plan.runs.harness import WorkUnit, policy_condition, run_unit
 
 
 def evaluate(policy: str, episodes_per_level: int, estimates: int) -> list[tuple[float, float]]:

@@ -3,9 +3,9 @@
 Network (Compared Methods, DQN with memory): three 3×3 convolutions with
 padding 1 (32, 64, 64 filters), each followed by ReLU, flattened to
 64·10·10 = 6,400 features, a 512-unit ReLU layer and four outputs, one per
-action in :data:`prism_plan.tiles.ACTIONS` order (north, south, east, west).
+action in :data:`prism_plan.core.tiles.ACTIONS` order (north, south, east, west).
 
-State: the five one-hot channels of :func:`prism_plan.encoding.one_hot`
+State: the five one-hot channels of :func:`prism_plan.core.encoding.one_hot`
 (empty, wall, slippery, goal, and the always-zero unknown channel) of a tile
 map — the memory for ``memory``/``gan`` inputs, the current field of view for
 ``no-memory`` — plus one position channel that is 1 at the agent's cell.
@@ -17,7 +17,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from prism_plan.tiles import ACTIONS, KNOWN_TILES, NUM_CHANNELS
+from prism_plan.core.tiles import ACTIONS, KNOWN_TILES, NUM_CHANNELS
 
 #: Input channels: 5 one-hot tile channels + 1 position channel (paper: 6).
 IN_CHANNELS = NUM_CHANNELS + 1
@@ -51,7 +51,7 @@ _CODES = torch.tensor(KNOWN_TILES, dtype=torch.int8).view(1, -1, 1, 1)
 def encode_states(tiles: torch.Tensor, positions: torch.Tensor) -> torch.Tensor:
     """(B, 6, H, W) float32 states from (B, H, W) tile codes and (B, 2) positions.
 
-    Channels 0-4 equal :func:`prism_plan.encoding.one_hot` (unknown cells all
+    Channels 0-4 equal :func:`prism_plan.core.encoding.one_hot` (unknown cells all
     zero); channel 5 is the position channel.
     """
     tiles = tiles.to(torch.int8)

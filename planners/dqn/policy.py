@@ -39,7 +39,7 @@ from planners.dqn.checkpoints import (
 )
 from planners.dqn.network import QNetwork, encode_state, encode_states
 from prism_plan.files import checkpoint_provenance
-from prism_plan.interfaces import PluginContext, View
+from prism_plan.contracts.interfaces import PluginContext, View
 
 #: A batched forward's greedy action stands when its Q-value leads the runner-up by more than this,
 #: relative to max(1, max |Q|); batched and single forwards differ by < 4e-7 of it (measured on the

@@ -26,11 +26,11 @@ from planners.dqn.checkpoints import (
 )
 from planners.dqn.network import QNetwork
 from planners.dqn.policy import DQNMemoryPolicy, DQNNoMemoryPolicy
-from prism_plan.config import PAPER_LEVELS, load_config
-from prism_plan.navigation import run_episode
-from prism_plan.seeds import agent_seed
-from prism_plan.worlds import protocol_world
-from worldmodels.memory_only import MemoryOnlyWorldModel
+from prism_plan.contracts import registry
+from prism_plan.runs.config import PAPER_LEVELS, load_config
+from prism_plan.episodes.navigation import run_episode
+from prism_plan.core.seeds import agent_seed
+from prism_plan.core.worlds import protocol_world
 
 
 class _Recording:
@@ -55,7 +55,7 @@ def check(input_kind: str, seed: int, episodes: int, ck_dir: Path, state_dir: Pa
         raise ValueError(f"{input_kind} seed {seed}: training state ({state['episodes_started']} "
                          f"episodes) and checkpoint ({meta['episodes_done']}) differ")
     p32, p16 = _Recording(cls(full)), cls(half)
-    wm = MemoryOnlyWorldModel()
+    wm = registry.load("worldmodel", "memory")()
     same_outcome = 0
     for i in range(episodes):
         level = PAPER_LEVELS[i % len(PAPER_LEVELS)]

@@ -68,8 +68,8 @@ from planners.ompl.space import (
     validity_checker,
 )
 from planners.ompl_config import OMPLConfig
-from prism_plan.paths import Path
-from prism_plan.tiles import DEFAULT_COSTS, Cell, TraversalCosts
+from prism_plan.core.paths import Path
+from prism_plan.core.tiles import DEFAULT_COSTS, Cell, TraversalCosts
 
 atexit.register(close_all)
 

@@ -21,7 +21,7 @@ from heapq import heappop, heappush
 from itertools import pairwise
 from math import floor, inf
 
-from prism_plan.tiles import Cell
+from prism_plan.core.tiles import Cell
 
 
 def traverse(x0: float, y0: float, x1: float, y1: float, free: bytearray | None, width: int,

@@ -29,7 +29,7 @@ ENV_ID = "prism_plan/Nav-v0"
 def register_envs() -> None:
     """Register ``prism_plan/Nav-v0`` with Gymnasium (idempotent)."""
     if ENV_ID not in gymnasium.registry:
-        # No TimeLimit wrapper: the step cap is the environment's own truncation (prism_plan.dynamics).
+        # No TimeLimit wrapper: the step cap is the environment's own truncation (prism_plan.core.dynamics).
         gymnasium.register(id=ENV_ID, entry_point="prism_plan.envs.nav:PrismNavEnv")
 
 

@@ -1,10 +1,10 @@
 """``PrismNavEnv``: the paper's navigation task as a Gymnasium environment.
 
-One episode is one freshly generated world (:func:`prism_plan.worlds.generate_world`,
+One episode is one freshly generated world (:func:`prism_plan.core.worlds.generate_world`,
 the goal-randomness level drawn uniformly from the protocol's levels).  The
-agent senses with :func:`prism_plan.sensing.sense` and keeps a
-:class:`prism_plan.memory.Memory`; moves, bumps, rewards, termination and the
-step cap are :mod:`prism_plan.dynamics`, the same step the DQN trainer and the
+agent senses with :func:`prism_plan.core.sensing.sense` and keeps a
+:class:`prism_plan.core.memory.Memory`; moves, bumps, rewards, termination and the
+step cap are :mod:`prism_plan.core.dynamics`, the same step the DQN trainer and the
 evaluation loop use.
 
 Observations are the paper's DQN inputs, a ``(6, H, W)`` float32 tensor in
@@ -29,14 +29,14 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from prism_plan import dynamics
-from prism_plan.encoding import one_hot
-from prism_plan.interfaces import View
-from prism_plan.memory import Memory, overlay
-from prism_plan.navigation import bfs_distance
-from prism_plan.sensing import sense
-from prism_plan.tiles import Cell
-from prism_plan.worlds import World, generate_world
+from prism_plan.core import dynamics
+from prism_plan.core.encoding import one_hot
+from prism_plan.contracts.interfaces import View
+from prism_plan.core.memory import Memory, overlay
+from prism_plan.episodes.navigation import bfs_distance
+from prism_plan.core.sensing import sense
+from prism_plan.core.tiles import Cell
+from prism_plan.core.worlds import World, generate_world
 
 #: Names of the four actions, in the paper's order (the DQN's outputs).
 ACTION_NAMES = ("north", "south", "east", "west")
@@ -65,12 +65,12 @@ class PrismNavEnv(gym.Env):
     estimate:
         Which estimate (checkpoint) of a registered world model to build (0-based).
     config:
-        A :class:`prism_plan.config.Config` for the world generator, sensors, step cap
+        A :class:`prism_plan.runs.config.Config` for the world generator, sensors, step cap
         (``navigation.max_steps``, paper: 100) and goal-randomness levels; default the paper's.
     randomness_levels, max_steps:
         Override the config's levels and step cap (the paper trains DQN with 200).
     rewards:
-        The reward of each step outcome (:class:`prism_plan.dynamics.Rewards`); default the paper's.
+        The reward of each step outcome (:class:`prism_plan.core.dynamics.Rewards`); default the paper's.
     render_mode:
         ``"rgb_array"`` draws the true world, the memory (and the completed map), with the agent.
 
@@ -85,7 +85,7 @@ class PrismNavEnv(gym.Env):
                  config: Any = None, randomness_levels: Sequence[float] | None = None,
                  max_steps: int | None = None, rewards: dynamics.RewardsLike | None = None,
                  render_mode: str | None = None) -> None:
-        from prism_plan.config import Config
+        from prism_plan.runs.config import Config
 
         if observation not in OBSERVATIONS:
             raise ValueError(f"observation must be one of {', '.join(OBSERVATIONS)}, got {observation!r}")
@@ -116,8 +116,8 @@ class PrismNavEnv(gym.Env):
                 raise ValueError("world_model must be a registered world-model name or an object with "
                                  f"predict(view, rng), got {world_model!r}")
             return world_model
-        from prism_plan import registry
-        from prism_plan.interfaces import PluginContext, build_plugin
+        from prism_plan.contracts import registry
+        from prism_plan.contracts.interfaces import PluginContext, build_plugin
 
         return build_plugin(registry.load("worldmodel", world_model), PluginContext(self.config, estimate))
 

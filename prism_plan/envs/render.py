@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from prism_plan.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL, Cell
-from prism_plan.worlds import World
+from prism_plan.core.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL, Cell
+from prism_plan.core.worlds import World
 
 CELL = 16
 GAP = 8

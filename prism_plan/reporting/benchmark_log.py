@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from prism_plan.reporting.data import RunData
-from prism_plan.runs import atomic_write_bytes, atomic_write_text
+from prism_plan.runs.folder import atomic_write_bytes, atomic_write_text
 
 LOG_NAME = "ompl-benchmark.log"
 

@@ -1,7 +1,7 @@
 """Everything a report shows, read from a run folder: the results database first.
 
 The database is the source of truth: metrics are recomputed from its episode
-rows with :func:`prism_plan.metrics.summarise`, so a report never disagrees with
+rows with :func:`prism_plan.metrics.summary.summarise`, so a report never disagrees with
 the stored episodes.  A published folder without its database (reports/paper:
 the database is too big to ship) is read from summary.json instead, with the
 example episodes from examples.json, which every report with a database writes.
@@ -15,12 +15,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from prism_plan.config import Config, ConfigError, load_config
-from prism_plan.maps.source import largest_cap
-from prism_plan.metrics import level_key, summarise
+from prism_plan.runs.config import Config, ConfigError, load_config
+from prism_plan.runs.worlds import largest_cap
+from prism_plan.metrics.summary import level_key, summarise
 from prism_plan.reporting.paper_values import PAPER_NAMES
-from prism_plan.runs import CONFIG_NAME, RUN_INFO_NAME, SUMMARY_NAME, RunFolderError, require_run
-from prism_plan.store import DB_NAME, ResultsStore
+from prism_plan.runs.folder import CONFIG_NAME, RUN_INFO_NAME, SUMMARY_NAME, RunFolderError, require_run
+from prism_plan.runs.store import DB_NAME, ResultsStore
 
 WORLDMODEL_EVAL_NAME = "worldmodel-eval.json"
 #: The episodes a report draws, with what the pictures need: a folder without its
@@ -72,7 +72,7 @@ class RunData:
     def label(self, condition: str) -> str:
         """:func:`label` where this run plays the paper's worlds; elsewhere the condition id alone
         (the paper's method names belong to its worlds)."""
-        from prism_plan.maps import source as world_source
+        from prism_plan.runs import worlds as world_source
 
         return label(condition) if world_source.compares_to_paper(self.config) else condition
 

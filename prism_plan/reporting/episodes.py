@@ -1,6 +1,6 @@
 """Example episodes drawn as pictures: true map, memory, hypothesis, path taken.
 
-Episodes are re-run from their stored seeds with :func:`prism_plan.harness.replay`
+Episodes are re-run from their stored seeds with :func:`prism_plan.runs.harness.replay`
 to recover the final memory and world-model hypothesis (the database keeps only
 the path).  Every drawn episode is replayed, on one torch thread, with no
 wall-clock budget: which panels appear never depends on the machine's load, so
@@ -26,14 +26,14 @@ from matplotlib.colors import LinearSegmentedColormap, Normalize, to_rgb
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from prism_plan.harness import Condition, replay
-from prism_plan.maps import source as world_source
+from prism_plan.runs.harness import Condition, replay
+from prism_plan.runs import worlds as world_source
 from prism_plan.reporting.data import EXAMPLES_NAME, RunData, episode_path
 from prism_plan.reporting.figures import DPI, save
-from prism_plan.runs import atomic_write_text
-from prism_plan.seeds import rng
-from prism_plan.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
-from prism_plan.worlds import generate_world
+from prism_plan.runs.folder import atomic_write_text
+from prism_plan.core.seeds import rng
+from prism_plan.core.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
+from prism_plan.core.worlds import generate_world
 
 PER_CONDITION = 2
 #: At most this many episodes are drawn in one report (keeps generation fast).
@@ -119,7 +119,7 @@ def _replay(run: RunData, cond: dict[str, Any], row: dict[str, Any], path: list)
         first = str(exc).splitlines()[0] if str(exc) else ""
         note = f"not replayed ({type(exc).__name__}: {first})"
     if world is None and world_source.is_fixed_map(run.config):
-        world = world_source.episode_world(run.config, row["randomness"], row["episode"])
+        world = world_source.world_source(run.config).world(row["randomness"], row["episode"])
     if world is None:
         world = generate_world(run.config.world.size, row["randomness"], rng(row["world_seed"]),
                                run.config.world)
@@ -133,7 +133,7 @@ def draw_condition(run: RunData, cond: dict[str, Any], rows: list[dict[str, Any]
     One axes in cell units (panels placed with imshow extents) draws several times
     faster than sixteen small axes, and these pictures are most of a report's work.
     """
-    h, w = world_source.grid_shape(run.config)  # a MovingAI map need not be square
+    h, w = world_source.world_source(run.config).shape  # a MovingAI map need not be square
     labels = world_source.level_labels(run.config) or {}
     gap, head = 0.18 * w, 0.30 * h  # between panels; above each row (episode and panel titles)
     block = h + head

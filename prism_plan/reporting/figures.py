@@ -20,7 +20,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from prism_plan.maps import source as world_source
+from prism_plan.runs import worlds as world_source
 from prism_plan.reporting import paper_values as paper
 from prism_plan.reporting.data import RunData
 

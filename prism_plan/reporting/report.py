@@ -21,12 +21,12 @@ from typing import Any
 
 import jinja2
 
-from prism_plan.maps import source as world_source
+from prism_plan.runs import worlds as world_source
 from prism_plan.reporting import checkpoints, episodes, figures, protocol, tables
 from prism_plan.reporting import paper_values as paper
 from prism_plan.reporting.benchmark_log import LOG_NAME, write_benchmark_log
 from prism_plan.reporting.data import RunData, load_run
-from prism_plan.runs import atomic_write_text
+from prism_plan.runs.folder import atomic_write_text
 
 REPORT_NAME = "index.html"
 #: The one line of the page that changes between reports of one folder carries this class.
@@ -137,9 +137,9 @@ def paired_rows(run: RunData) -> list[dict[str, Any]]:
 
     Read from summary.json (``compare`` stores them), else computed from the rows.
     """
-    from prism_plan.metrics import level_key
+    from prism_plan.metrics.summary import level_key
     from prism_plan.reporting.paired import PAIRED_BASELINE, paired_differences
-    from prism_plan.runs import SUMMARY_NAME
+    from prism_plan.runs.folder import SUMMARY_NAME
 
     stored = (_read_summary(run.run_dir / SUMMARY_NAME) or {}).get("paired") or {}
     if stored.get("baseline") == PAIRED_BASELINE:

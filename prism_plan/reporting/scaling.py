@@ -21,8 +21,8 @@ from matplotlib.ticker import FuncFormatter, LogLocator, NullLocator
 
 from prism_plan.reporting.figures import DPI, text
 from prism_plan.reporting.report import FIGURES_DIR, GENERATED_MARK, REPORT_NAME, _environment
-from prism_plan.runs import atomic_write_text, require_run
-from prism_plan.scaling import collect, metric, world_readings
+from prism_plan.runs.folder import atomic_write_text, require_run
+from prism_plan.runs.scaling import collect, metric, world_readings
 
 SCALING_JSON = "scaling.json"
 SCALING_FIGURE = "scaling.png"

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from prism_plan import outcomes
-from prism_plan.maps import source as world_source
-from prism_plan.metrics import METRICS, format_mean_sd
+from prism_plan.episodes import outcomes
+from prism_plan.runs import worlds as world_source
+from prism_plan.metrics.summary import METRICS, format_mean_sd
 from prism_plan.reporting import paper_values as paper
 from prism_plan.reporting.data import RunData, label
 
@@ -49,7 +49,7 @@ def planner_outcomes(run: RunData, cond: str) -> dict[str, Any]:
 
 def table3(run: RunData) -> list[dict[str, Any]]:
     """Overall performance per condition (Table 3, plus the two successful-episode columns
-    and the planner-failure and fallback rates of prism_plan.outcomes)."""
+    and the planner-failure and fallback rates of prism_plan.episodes.outcomes)."""
     rows = []
     for cond in run.ids:
         r = planner_outcomes(run, cond)

@@ -1,7 +1,7 @@
 """The reference A* against pyastar2d (C++) and tcod's pathfinder: same maps, one process, conversion included.
 
 Maps: 20 generated 64x64 worlds (randomness 1.0, their start and goal) and a
-512x512 rooms map (:func:`prism_plan.maps.synthetic.rooms_map`) with 12 random
+512x512 rooms map (:func:`prism_plan.core.synthetic.rooms_map`) with 12 random
 start/goal pairs in its largest component.  Every implementation gets the tile
 codes and does its own conversion inside the timing (ours: costs into its padded
 buffer; pyastar2d: a float32 weight grid with inf walls; tcod: an int32 cost
@@ -35,9 +35,9 @@ import numpy as np
 import pytest
 
 from planners.astar import AStarPlanner
-from prism_plan.maps.synthetic import largest_component, rooms_map
-from prism_plan.tiles import DEFAULT_COSTS, WALL
-from prism_plan.worlds import generate_world
+from prism_plan.core.synthetic import largest_component, rooms_map
+from prism_plan.core.tiles import DEFAULT_COSTS, WALL
+from prism_plan.core.worlds import generate_world
 
 pyastar2d = pytest.importorskip("pyastar2d")
 tcod_path = pytest.importorskip("tcod.path")

@@ -26,12 +26,12 @@ import numpy as np
 import pytest
 import torch
 
-from prism_plan import registry
-from prism_plan.config import PAPER_LEVELS, load_config
-from prism_plan.interfaces import PluginContext, build_plugin
-from prism_plan.navigation import run_episode
-from prism_plan.seeds import agent_seed, world_seed
-from prism_plan.worlds import generate_world
+from prism_plan.contracts import registry
+from prism_plan.runs.config import PAPER_LEVELS, load_config
+from prism_plan.contracts.interfaces import PluginContext, build_plugin
+from prism_plan.episodes.navigation import run_episode
+from prism_plan.core.seeds import agent_seed, world_seed
+from prism_plan.core.worlds import generate_world
 
 
 class _Recorder:

@@ -20,10 +20,10 @@ import pytest
 from planners.astar import AStarPlanner
 from planners.belief import AStarRiskPlanner, BeliefConfig, GoalCommitPlanner, HindsightPlanner
 from planners.belief.beliefs import draw_samples
-from prism_plan.encoding import one_hot
-from prism_plan.interfaces import MapHypothesis
-from prism_plan.tiles import EMPTY, GOAL, UNKNOWN
-from prism_plan.worlds import generate_world
+from prism_plan.core.encoding import one_hot
+from prism_plan.contracts.interfaces import MapHypothesis
+from prism_plan.core.tiles import EMPTY, GOAL, UNKNOWN
+from prism_plan.core.worlds import generate_world
 
 
 def make_cases(n: int, k: int, seed: int = 0, size: int = 10) -> list[tuple]:

@@ -31,11 +31,11 @@ from bench_posterior import (
     bench_views,  # the posterior benchmark's views (a sibling in tests/benchmarks)
 )
 
-from prism_plan import registry
-from prism_plan.config import load_config
-from prism_plan.harness import build
-from prism_plan.interfaces import View
-from prism_plan.memory import goal_cells, overlay, overlay_belief
+from prism_plan.contracts import registry
+from prism_plan.runs.config import load_config
+from prism_plan.runs.harness import build
+from prism_plan.contracts.interfaces import View
+from prism_plan.core.memory import goal_cells, overlay, overlay_belief
 
 WORLD_MODELS = ("centre-prior", "memory", "gan", "posterior", "unet")
 RULES = ("astar", "astar-risk", "goal-commit", "hindsight")
@@ -120,7 +120,7 @@ def bench_rules(inputs: list[tuple], config: Any, budget_s: float = 0.3, min_rou
 def run(worlds: int = 6, seed: int = 0, progress=print) -> dict[str, Any]:
     import torch
 
-    torch.set_num_threads(1)  # one core, as a run's worker process has (prism_plan.executors)
+    torch.set_num_threads(1)  # one core, as a run's worker process has (prism_plan.runs.executors)
     config = load_config("paper")
     views = bench_views(worlds, seed)
     models = available(WORLD_MODELS)

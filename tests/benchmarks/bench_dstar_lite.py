@@ -5,11 +5,11 @@ sensor (radius 2, line of sight) into its memory and walks D* Lite's path, and
 A* replans on the same map at every position of that walk (in a second pass,
 so that the two do not evict each other's arrays from the caches); unknown
 cells are free (the freespace assumption).  D* Lite gets the harness's change hint
-(:class:`prism_plan.changes.ChangeTracker`: the sensed block since its last call)
+(:class:`prism_plan.core.changes.ChangeTracker`: the sensed block since its last call)
 and its time per step includes the tracker's work; a third pass runs D* Lite
 without hints (it compares the whole map itself), for reference.
 Worlds: 64x64 from the paper's generator (randomness 1.0)
-and a 512x512 rooms map (:func:`prism_plan.maps.synthetic.rooms_map`) with
+and a 512x512 rooms map (:func:`prism_plan.core.synthetic.rooms_map`) with
 start and goal far apart in its largest component.  Per step: both path costs
 (must agree to 1e-9), node expansions, and ``plan()`` wall and CPU time (mean
 and median step: the machine may be shared).  Targets
@@ -34,14 +34,14 @@ import pytest
 
 from planners.astar import AStarPlanner
 from planners.dstar_lite import DStarLitePlanner
-from prism_plan.changes import ChangeTracker
-from prism_plan.maps.synthetic import largest_component, rooms_map
-from prism_plan.memory import Memory
-from prism_plan.navigation import run_episode
-from prism_plan.sensing import SensorConfig, sense
-from prism_plan.settings import NavigationConfig
-from prism_plan.tiles import GOAL
-from prism_plan.worlds import World, generate_world
+from prism_plan.core.changes import ChangeTracker
+from prism_plan.core.synthetic import largest_component, rooms_map
+from prism_plan.core.memory import Memory
+from prism_plan.episodes.navigation import run_episode
+from prism_plan.core.sensing import SensorConfig, sense
+from prism_plan.core.settings import NavigationConfig
+from prism_plan.core.tiles import GOAL
+from prism_plan.core.worlds import World, generate_world
 from worldmodels.memory_only import MemoryOnlyWorldModel
 
 

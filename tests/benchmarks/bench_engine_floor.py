@@ -8,7 +8,7 @@ batch size, then times in isolation, in CPU seconds on one thread:
   view from its episode's generator (the RNG stream is fixed per episode);
 - the network forwards at exactly the recorded batch sizes (the arithmetic);
 - the per-episode set-up both engines share: world generation, seeds, the
-  :class:`~prism_plan.navigation.Episode` construction and the row.
+  :class:`~prism_plan.episodes.navigation.Episode` construction and the row.
 
 Their sum is a lower bound for lockstep without changing an RNG stream or the
 networks' arithmetic; sequential CPU seconds over it bound the ratio any
@@ -27,12 +27,12 @@ import numpy as np
 import torch
 
 from planners.dqn.network import QNetwork, encode_states
-from prism_plan.config import load_config
-from prism_plan.harness import WorkUnit, build_conditions, condition_parts, episode_row, run_unit
-from prism_plan.navigation import Episode
-from prism_plan.seeds import agent_seed
-from prism_plan.tiles import NUM_CHANNELS
-from prism_plan.worlds import protocol_world
+from prism_plan.runs.config import load_config
+from prism_plan.runs.harness import WorkUnit, build_conditions, condition_parts, episode_row, run_unit
+from prism_plan.episodes.navigation import Episode
+from prism_plan.core.seeds import agent_seed
+from prism_plan.core.tiles import NUM_CHANNELS
+from prism_plan.core.worlds import protocol_world
 from worldmodels.gan.model import GANWorldModel
 from worldmodels.gan.networks import generator_forward
 

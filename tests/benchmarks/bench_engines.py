@@ -1,6 +1,6 @@
 """Sequential against lockstep episodes: the same units of work, one process, one thread.
 
-Both sides run :func:`prism_plan.harness.run_unit` on the same cases (the
+Both sides run :func:`prism_plan.runs.harness.run_unit` on the same cases (the
 paper protocol's worlds and agent seeds, chunks of ``chunk_size`` episodes)
 with the same built plug-ins; only ``[harness] engine`` differs.  Both sides
 are timed alternately, unit by unit, so machine load falls on both alike (the
@@ -23,9 +23,9 @@ import time
 
 import pytest
 
-from prism_plan.config import load_config
-from prism_plan.harness import WorkUnit, build_conditions, run_unit
-from prism_plan.maps.source import episode_world
+from prism_plan.runs.config import load_config
+from prism_plan.runs.harness import WorkUnit, build_conditions, run_unit
+from prism_plan.runs.worlds import world_source
 
 DEFAULT = ("memory+astar", "gan+astar", "no-memory+astar", "dqn-memory", "dqn-gan")
 TIMING = ("plan_time_s", "model_time_s", "wall_time_s")
@@ -59,7 +59,7 @@ def measure(conditions=DEFAULT, episodes_per_level: int = 200, estimate: int = 0
                 unit = WorkUnit(condition, estimate, float(level),
                                 tuple(range(start, min(start + base.protocol.chunk_size, episodes_per_level))))
                 for episode in unit.episodes:  # a run generates each world once per process: both sides
-                    episode_world(base, unit.randomness, episode)  # find it kept (not the first one alone)
+                    world_source(base).world(unit.randomness, episode)  # find it kept (not the first one alone)
                 for engine in ("sequential", "lockstep"):  # alternate: load hits both alike
                     t0, c0 = time.perf_counter(), time.process_time()
                     got = run_unit(unit, configs[engine])

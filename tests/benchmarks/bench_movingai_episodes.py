@@ -1,6 +1,6 @@
 """Whole-step time of memory+astar and memory+dstar-lite on a partially observed 512x512 MovingAI map.
 
-The map is :func:`prism_plan.maps.synthetic.rooms_map` (512, seed 3) written in
+The map is :func:`prism_plan.core.synthetic.rooms_map` (512, seed 3) written in
 the MovingAI format with scenarios far apart in its largest component (optimal
 lengths from the 8-connected A*, itself checked against networkx in the
 tests); the run goes through the harness exactly as ``compare`` with
@@ -25,10 +25,10 @@ import numpy as np
 import pytest
 
 from planners.astar import AStarPlanner
-from prism_plan.config import load_config
-from prism_plan.harness import WorkUnit, planner_condition, run_unit
-from prism_plan.maps.movingai import write_map
-from prism_plan.maps.synthetic import largest_component, rooms_map
+from prism_plan.runs.config import load_config
+from prism_plan.runs.harness import WorkUnit, planner_condition, run_unit
+from prism_plan.core.movingai import write_map
+from prism_plan.core.synthetic import largest_component, rooms_map
 
 
 def write_files(folder: Path, episodes: int, connectivity: int) -> Path:

@@ -12,7 +12,7 @@ import argparse
 
 import pytest
 
-from prism_plan.bench import bench_astar
+from prism_plan.runs.bench import bench_astar
 
 
 @pytest.mark.benchmark

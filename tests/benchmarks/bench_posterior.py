@@ -23,12 +23,12 @@ import time
 import numpy as np
 import pytest
 
-from prism_plan.exploration import Explorer
-from prism_plan.interfaces import View
-from prism_plan.memory import Memory
-from prism_plan.sensing import SensorConfig, sense
-from prism_plan.tiles import GOAL
-from prism_plan.worlds import generate_world
+from prism_plan.core.exploration import Explorer
+from prism_plan.contracts.interfaces import View
+from prism_plan.core.memory import Memory
+from prism_plan.core.sensing import SensorConfig, sense
+from prism_plan.core.tiles import GOAL
+from prism_plan.core.worlds import generate_world
 from worldmodels.posterior import PosteriorConfig, PosteriorWorldModel
 from worldmodels.posterior.likelihood import read_evidence
 from worldmodels.posterior.smc import CARVED_BIT, FREE, run_smc

@@ -10,7 +10,8 @@ from pathlib import Path
 
 import click
 
-from prism_plan.cliutil import device_option, parse_seeds, profile_option, resolve_device
+from prism_plan.cli.options import device_option, parse_seeds, profile_option
+from prism_plan.contracts.devices import resolve_device
 from prism_plan.errors import UserError, user_errors
 
 
@@ -35,7 +36,7 @@ def command(seeds: str, profile: str, config_path: str | None, out: str, resume:
     import torch
     from tqdm import tqdm
 
-    from prism_plan.config import load_config
+    from prism_plan.runs.config import load_config
     from worldmodels.gan.run_state import load_state, save_state
     from worldmodels.gan.training import EnsembleTrainer, batches_per_epoch
 

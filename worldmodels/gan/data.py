@@ -22,13 +22,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from prism_plan.encoding import encode_input
-from prism_plan.exploration import Explorer
-from prism_plan.memory import Memory
-from prism_plan.seeds import GAN_TRAIN, derive_seed
-from prism_plan.sensing import SensorConfig, sense
-from prism_plan.tiles import GOAL, WALL, neighbours
-from prism_plan.worlds import WorldConfig, generate_world
+from prism_plan.core.encoding import encode_input
+from prism_plan.core.exploration import Explorer
+from prism_plan.core.memory import Memory
+from prism_plan.core.seeds import GAN_TRAIN, derive_seed
+from prism_plan.core.sensing import SensorConfig, sense
+from prism_plan.core.tiles import GOAL, WALL, neighbours
+from prism_plan.core.worlds import WorldConfig, generate_world
 from worldmodels.gan.config import GANConfig
 
 

@@ -1,6 +1,6 @@
 """The GAN's Table 2 procedure: first sample for hard predictions, the mean of 10 for probabilities.
 
-The snapshots and metrics are :mod:`prism_plan.wm_metrics` (shared by every
+The snapshots and metrics are :mod:`prism_plan.metrics.worldmodel` (shared by every
 world model; re-exported here).  What is GAN-specific is how its outputs are
 drawn: hard predictions and the goal from the first generator sample (the
 inference pipeline: noise, jitter 0.05, goal clamp; a fifth-channel argmax
@@ -16,10 +16,10 @@ from typing import Any
 import numpy as np
 import torch
 
-from prism_plan.seeds import WORLDMODEL_EVAL, derive_seed
-from prism_plan.tiles import GOAL, NUM_CHANNELS, UNKNOWN, decode_classes
-from prism_plan.wm_eval import Outputs, score
-from prism_plan.wm_metrics import (
+from prism_plan.core.seeds import WORLDMODEL_EVAL, derive_seed
+from prism_plan.core.tiles import GOAL, NUM_CHANNELS, UNKNOWN, decode_classes
+from prism_plan.metrics.wm_eval import Outputs, score
+from prism_plan.metrics.worldmodel import (
     BUDGETS,
     METRICS,
     PAPER,

@@ -23,7 +23,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from prism_plan.tiles import GOAL
+from prism_plan.core.tiles import GOAL
 from worldmodels.gan.config import GANConfig
 
 _EPS = 1e-8

@@ -48,10 +48,12 @@ from typing import Any
 import numpy as np
 import torch
 
-from prism_plan.encoding import encode_input, input_channels
+from prism_plan.core.encoding import encode_input, input_channels
+from prism_plan.core.sensing import SensorConfig
+from prism_plan.core.worlds import WorldConfig
 from prism_plan.files import checkpoint_provenance
-from prism_plan.interfaces import MapHypothesis, PluginContext, View
-from prism_plan.tiles import GOAL, NUM_CHANNELS, UNKNOWN, decode_classes
+from prism_plan.contracts.interfaces import MapHypothesis, PluginContext, View
+from prism_plan.core.tiles import GOAL, NUM_CHANNELS, UNKNOWN, decode_classes
 from worldmodels.gan.checkpoints import SHIPPED_DIR, generator_path, load_generator, read_json
 from worldmodels.gan.config import GANConfig
 from worldmodels.gan.networks import generator_forward, generator_shapes
@@ -148,12 +150,13 @@ class GANWorldModel:
     @classmethod
     def load(cls, path: str | Path, config: Any = None) -> GANWorldModel:
         """Load ``path`` (a seed-<k>.safetensors) for a root ``Config`` (default: the paper's)."""
-        from prism_plan.config import Config
-        config = config or Config()
-        lidar, size = config.sensors.lidar, config.world.size
-        shapes = generator_shapes(config.gan, input_channels(lidar), size)
+        if config is None:
+            lidar, size, gan_cfg = SensorConfig().lidar, WorldConfig().size, GANConfig()
+        else:
+            lidar, size, gan_cfg = config.sensors.lidar, config.world.size, config.gan
+        shapes = generator_shapes(gan_cfg, input_channels(lidar), size)
         params, meta = load_generator(path, shapes)
-        model = cls(params, config.gan, lidar=lidar, size=size, meta=meta)
+        model = cls(params, gan_cfg, lidar=lidar, size=size, meta=meta)
         # What a run folder records for the episodes this model makes (see harness.check_provenance).
         model.provenance = checkpoint_provenance(
             path, "GAN generator", epochs_done=meta.get("epochs_done"),

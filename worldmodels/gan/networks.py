@@ -22,7 +22,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from prism_plan.tiles import NUM_CHANNELS
+from prism_plan.core.tiles import NUM_CHANNELS
 from worldmodels.gan.config import GANConfig
 
 GEN_NAMES = ("w1", "b1", "w2", "b2", "w3", "b3")

@@ -16,7 +16,7 @@ from typing import Any
 
 import torch
 
-from prism_plan.seeds import GAN_TRAIN
+from prism_plan.core.seeds import GAN_TRAIN
 from worldmodels.gan.checkpoints import (
     STATE_FORMAT,
     CheckpointError,

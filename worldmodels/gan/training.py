@@ -26,11 +26,11 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from prism_plan.encoding import input_channels
-from prism_plan.seeds import GAN_TRAIN, derive_seed
-from prism_plan.sensing import SensorConfig
-from prism_plan.tiles import NUM_CHANNELS, UNKNOWN_CHANNEL
-from prism_plan.worlds import WorldConfig
+from prism_plan.core.encoding import input_channels
+from prism_plan.core.seeds import GAN_TRAIN, derive_seed
+from prism_plan.core.sensing import SensorConfig
+from prism_plan.core.tiles import NUM_CHANNELS, UNKNOWN_CHANNEL
+from prism_plan.core.worlds import WorldConfig
 from worldmodels.gan.config import GANConfig
 from worldmodels.gan.data import Samples, dataset_for_epoch
 from worldmodels.gan.losses import TERMS, discriminator_loss, generator_loss

@@ -1,7 +1,7 @@
 """The ``posterior`` world model: the exact Bayesian belief over the project's own generator.
 
 An oracle and the ceiling of any world-model comparison: it knows the
-generator (:func:`prism_plan.worlds.generate_world`) and integrates over the
+generator (:func:`prism_plan.core.worlds.generate_world`) and integrates over the
 randomness level, the goal and the carved walk by sequential Monte Carlo.
 
 * :mod:`.walk` - the generator's prior: goal squares per level, the walk's step law;

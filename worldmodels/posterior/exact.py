@@ -17,8 +17,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from prism_plan.tiles import EMPTY, GOAL, NUM_CHANNELS, SLIPPERY, UNKNOWN, WALL
-from prism_plan.worlds import WorldConfig
+from prism_plan.core.tiles import EMPTY, GOAL, NUM_CHANNELS, SLIPPERY, UNKNOWN, WALL
+from prism_plan.core.worlds import WorldConfig
 from worldmodels.posterior.walk import goal_prior, neighbour_table, step_law
 
 

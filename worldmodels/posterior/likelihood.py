@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from prism_plan.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
-from prism_plan.worlds import WorldConfig
+from prism_plan.core.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
+from prism_plan.core.worlds import WorldConfig
 from worldmodels.posterior.smc import BLOCKED, CARVED_BIT, FREE, SEEN_EMPTY, SEEN_SLIPPERY
 
 #: Class order of the (empty, wall, slippery) probability vectors below.

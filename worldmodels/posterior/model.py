@@ -1,7 +1,7 @@
 """The ``posterior`` world model: the exact Bayesian belief of the generator (an oracle).
 
 It conditions on what the agent knows - its memory, its start cell (the first
-visit), the generator's :class:`~prism_plan.worlds.WorldConfig` and a uniform
+visit), the generator's :class:`~prism_plan.core.worlds.WorldConfig` and a uniform
 prior over the protocol's randomness levels (the level is not told) - and
 integrates over the latent level, goal and carved walk.  Given the walk the
 cells are independent (:mod:`.likelihood`), so per-cell class probabilities and
@@ -29,9 +29,9 @@ import numpy as np
 from scipy import ndimage
 
 from prism_plan.errors import UserError
-from prism_plan.interfaces import MapHypothesis, PluginContext, View
-from prism_plan.tiles import EMPTY, GOAL, NUM_CHANNELS, SLIPPERY, UNKNOWN, WALL
-from prism_plan.worlds import WorldConfig
+from prism_plan.contracts.interfaces import MapHypothesis, PluginContext, View
+from prism_plan.core.tiles import EMPTY, GOAL, NUM_CHANNELS, SLIPPERY, UNKNOWN, WALL
+from prism_plan.core.worlds import WorldConfig
 from worldmodels.posterior.config import PosteriorConfig
 from worldmodels.posterior.likelihood import CellLaw, Evidence, class_marginals, read_evidence
 from worldmodels.posterior.smc import WalkSample, run_smc

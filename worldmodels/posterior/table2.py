@@ -19,11 +19,11 @@ import time
 
 import numpy as np
 
-from prism_plan.interfaces import View
-from prism_plan.seeds import WORLDMODEL_EVAL, derive_seed
-from prism_plan.settings import PAPER_LEVELS
-from prism_plan.tiles import GOAL, UNKNOWN, WALL
-from prism_plan.worlds import WorldConfig, generate_world
+from prism_plan.contracts.interfaces import View
+from prism_plan.core.seeds import WORLDMODEL_EVAL, derive_seed
+from prism_plan.core.settings import PAPER_LEVELS
+from prism_plan.core.tiles import GOAL, UNKNOWN, WALL
+from prism_plan.core.worlds import WorldConfig, generate_world
 from worldmodels.gan.evaluation import (
     BUDGETS,
     baselines,

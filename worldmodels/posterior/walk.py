@@ -1,6 +1,6 @@
 """The generator's prior over (randomness level, goal, carved walk), as arrays.
 
-Read off :func:`prism_plan.worlds.generate_world`:
+Read off :func:`prism_plan.core.worlds.generate_world`:
 
 * the goal is uniform on the square of half-width ``goal_offset(size, level)``
   around ``(size // 2, size // 2)`` (anywhere at full randomness when the world
@@ -25,7 +25,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from prism_plan.worlds import WorldConfig, goal_offset
+from prism_plan.core.worlds import WorldConfig, goal_offset
 from worldmodels.posterior.smc import WalkTables
 
 #: (dr, dc) of the generator's ``_DIRECTIONS``: north, south, east, west.

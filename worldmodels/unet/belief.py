@@ -21,7 +21,7 @@ from __future__ import annotations
 import torch
 from torch.nn import functional as F
 
-from prism_plan.tiles import GOAL, NUM_CHANNELS, UNKNOWN
+from prism_plan.core.tiles import GOAL, NUM_CHANNELS, UNKNOWN
 
 #: Tile codes 0..2 (empty, wall, slippery) are the tile head's classes, in channel order.
 TILE_CLASSES = 3

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import click
 
-from prism_plan.cliutil import parse_seeds, resolve_device
+from prism_plan.cli.options import parse_seeds
+from prism_plan.contracts.devices import resolve_device
 from prism_plan.errors import user_errors
 
 
@@ -36,7 +37,7 @@ def command(seeds: str, out: str, steps: int | None, device: str, profile: str, 
     """
     import torch
 
-    from prism_plan.config import load_config
+    from prism_plan.runs.config import load_config
     from worldmodels.unet.checkpoints import state_path
     from worldmodels.unet.config import unet_config
     from worldmodels.unet.training import Trainer

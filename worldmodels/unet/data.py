@@ -1,7 +1,7 @@
 """Training data, generated fresh for every batch: the true world and one snapshot of what the agent knows.
 
 Each example: a randomness level drawn uniformly from the protocol's levels, a
-world from :func:`prism_plan.worlds.generate_world`, the agent at the start
+world from :func:`prism_plan.core.worlds.generate_world`, the agent at the start
 sensing with the run's sensors, then ``m`` moves (``m`` uniform in
 0..``explore_steps_max``; ``m = 0`` is the start-only view) sensing after each,
 by one of three walks (shares ``unet.walk_weights``):
@@ -17,7 +17,7 @@ by one of three walks (shares ``unet.walk_weights``):
 
 The walk does not stop at the goal (snapshots with the goal seen train the
 tile head only).  The input is the paper's encoding of memory and the current
-view (:func:`prism_plan.encoding.encode_input`, 10 or 12 channels).  Batch
+view (:func:`prism_plan.core.encoding.encode_input`, 10 or 12 channels).  Batch
 ``step`` of seed ``k`` is drawn with ``derive_seed(base, UNET_TRAIN, k, "batch",
 step)``, so a resumed run sees exactly the batches of an uninterrupted one,
 and no batch shares a stream with the Table 2 or navigation worlds.
@@ -30,13 +30,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from prism_plan.encoding import encode_input
-from prism_plan.exploration import Explorer
-from prism_plan.memory import Memory
-from prism_plan.seeds import UNET_TRAIN, derive_seed
-from prism_plan.sensing import SensorConfig, sense
-from prism_plan.tiles import WALL, Cell, neighbours
-from prism_plan.worlds import WorldConfig, generate_world, place_goal
+from prism_plan.core.encoding import encode_input
+from prism_plan.core.exploration import Explorer
+from prism_plan.core.memory import Memory
+from prism_plan.core.seeds import UNET_TRAIN, derive_seed
+from prism_plan.core.sensing import SensorConfig, sense
+from prism_plan.core.tiles import WALL, Cell, neighbours
+from prism_plan.core.worlds import WorldConfig, generate_world, place_goal
 from worldmodels.unet.config import UNetConfig
 
 WALKS = ("random", "fallback", "seek")

@@ -1,6 +1,6 @@
 """World model ``unet``: per-cell class probabilities and a goal posterior from one U-Net forward.
 
-``predict`` returns a :class:`~prism_plan.interfaces.MapHypothesis` with
+``predict`` returns a :class:`~prism_plan.contracts.interfaces.MapHypothesis` with
 
 * ``probs`` (5 x H x W): the factorised belief of :mod:`worldmodels.unet.belief`
   (known cells one-hot, goal channel = goal posterior, fifth channel 0);
@@ -26,10 +26,11 @@ from typing import Any
 import numpy as np
 import torch
 
-from prism_plan.encoding import encode_input, input_channels
+from prism_plan.core.encoding import encode_input, input_channels
+from prism_plan.core.sensing import SensorConfig
 from prism_plan.files import checkpoint_provenance
-from prism_plan.interfaces import MapHypothesis, PluginContext, View
-from prism_plan.tiles import EMPTY, GOAL, UNKNOWN
+from prism_plan.contracts.interfaces import MapHypothesis, PluginContext, View
+from prism_plan.core.tiles import EMPTY, GOAL, UNKNOWN
 from worldmodels.unet.belief import TILE_CLASSES, class_probs
 from worldmodels.unet.checkpoints import SHIPPED_DIR, checkpoint_path, load_checkpoint
 from worldmodels.unet.config import UNetConfig, unet_config
@@ -81,11 +82,9 @@ class UNetWorldModel:
     @classmethod
     def load(cls, path: str | Path, config: Any = None) -> UNetWorldModel:
         """Load ``path`` (a seed-<k>.safetensors) for a root ``Config`` (default: the paper's)."""
-        from prism_plan.config import Config
-        config = config or Config()
-        lidar = config.sensors.lidar
+        lidar = SensorConfig().lidar if config is None else config.sensors.lidar
         net, meta, sha = load_checkpoint(path, input_channels(lidar))
-        model = cls(net, unet_config(config), lidar=lidar, meta=meta)
+        model = cls(net, UNetConfig() if config is None else unet_config(config), lidar=lidar, meta=meta)
         model.provenance = checkpoint_provenance(path, "U-Net", sha256=sha, steps_done=meta.get("steps_done"))
         return model
 

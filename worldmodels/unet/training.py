@@ -20,10 +20,10 @@ from typing import Any
 import numpy as np
 import torch
 
-from prism_plan.encoding import input_channels
-from prism_plan.seeds import UNET_TRAIN, derive_seed
-from prism_plan.sensing import SensorConfig
-from prism_plan.worlds import WorldConfig
+from prism_plan.core.encoding import input_channels
+from prism_plan.core.seeds import UNET_TRAIN, derive_seed
+from prism_plan.core.sensing import SensorConfig
+from prism_plan.core.worlds import WorldConfig
 from worldmodels.unet import belief
 from worldmodels.unet.checkpoints import (
     CheckpointError,

@@ -7,7 +7,7 @@ sqrt(2) times a straight move, no corner cutting) and this toolkit's entry costs
 (``S`` costs the paper's slippery 3.0, every other passable cell 1.0; a move
 costs the target's entry cost times its length).  On maps without ``S`` these are
 MovingAI's own optimal lengths.  ``rooms.map`` is written first from
-``prism_plan.maps.synthetic.rooms_map`` (cut to 24 x 40 so that x and y differ).
+``prism_plan.core.synthetic.rooms_map`` (cut to 24 x 40 so that x and y differ).
 """
 
 from __future__ import annotations
@@ -71,8 +71,8 @@ def main() -> None:
     import sys
 
     sys.path.insert(0, str(HERE.parents[2]))
-    from prism_plan.maps.movingai import write_map
-    from prism_plan.maps.synthetic import rooms_map
+    from prism_plan.core.movingai import write_map
+    from prism_plan.core.synthetic import rooms_map
 
     write_map(HERE / "rooms.map", rooms_map(40, seed=5, room=7, clutter=0.15, slippery=0.08)[:24])
     crlf = (HERE / "crlf.map")

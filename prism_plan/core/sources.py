@@ -1,0 +1,345 @@
+"""Where a run's worlds come from: world source objects that draw, size, cap and label them.
+
+A :class:`WorldSource` owns everything about a run's true worlds: how case ``episode`` of
+a level is drawn, the grid's shape, each episode's step cap, what the levels mean and
+whether the agent knows the goal.  The run resolves its configuration into one source
+(:func:`prism_plan.runs.worlds.world_source`); nothing below the run reads the config.
+
+The paper's generator (:class:`GeneratedWorlds`) and MovingAI maps with their scenarios
+(:class:`MovingAIWorlds`) are the built-in sources.
+
+``[world] source = "generated"`` (the default) is the paper's protocol: case
+``episode`` of randomness level ``r`` is :func:`prism_plan.core.worlds.protocol_world`.
+
+``[world] source = "movingai"`` plays partially observed episodes on one fixed
+map (``world.map``) with the starts and goals of a scenario file
+(``world.scenarios``); both paths are read relative to the config file that
+names them (or are absolute).  The map is the true world; the scenario's goal
+cell becomes the goal tile; the agent starts on the scenario's start.
+
+How scenarios fill the protocol's grid of levels x episodes x estimates:
+
+* **Levels are bucket ranges.**  A goal-randomness level means nothing on a
+  fixed map, so the ``L = len(protocol.randomness_levels)`` levels stand for
+  ``L`` contiguous ranges of the file's distinct buckets (MovingAI buckets grow
+  with the optimal length, so higher levels are longer queries): with the
+  sorted distinct buckets ``b_0 .. b_{B-1}``, level ``i`` (in ascending level
+  order) holds the buckets ``b_j`` with ``floor(i B / L) <= j < floor((i+1) B / L)``.
+  The level's value is only its key in the database; reports label it with its
+  bucket range.  Fewer distinct buckets than levels is an error.
+* **Episodes are scenarios.**  Episode ``e`` of a level is the level's ``e``-th
+  scenario in file order; a level plays ``min(protocol.episodes_per_level,
+  its scenario count)`` episodes (no scenario is played twice).
+* **Estimates** replay the same scenarios with other agent seeds and, for
+  learned models, other checkpoints, as on generated worlds.
+* **The goal is given** (``world.scenario_goal_known = true``, the default): the
+  agent's memory holds the goal cell from the first step, as a MovingAI query
+  states its goal; the terrain is unknown until seen.  ``false`` makes the goal
+  a tile to find, as on generated worlds.
+* **Step cap** per scenario: ``ceil(world.scenario_cap_factor x optimal) +
+  world.scenario_cap_extra`` (defaults 4 and 20; ``optimal`` is the file's
+  length), in place of ``navigation.max_steps``.
+
+A run folder records the SHA-256 of both files; ``compare`` refuses to add to it
+once either file has changed (:func:`check_run_files`).
+
+Units of work on large maps hold fewer episodes (at most ``4,000,000 / cells``
+of them, at least 1), so a unit's memory stays bounded; rows do not depend on it.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+
+from prism_plan.errors import UserError
+from prism_plan.core.movingai import (
+    Scenario,
+    check_scenario,
+    numbered_scenarios,
+    read_map,
+    resolve_map,
+)
+from prism_plan.core.tiles import GOAL
+from prism_plan.core.worlds import World, WorldConfig, protocol_world
+
+#: Cells a unit of work may hold across its episodes' true worlds (see the module doc).
+UNIT_CELLS = 4_000_000
+
+
+class WorldSourceError(UserError):
+    """The map or scenario file of ``[world] source = "movingai"`` is missing or unusable."""
+
+
+@dataclass(frozen=True)
+class ScenarioWorld(World):
+    """A true world made from one MovingAI scenario; ``max_steps`` is its own step cap."""
+
+    max_steps: int | None = None
+    scenario: Scenario | None = None
+    bucket_range: tuple[int, int] = (0, 0)
+    goal_known: bool = False
+    """The agent's memory holds the goal cell from the start (``world.scenario_goal_known``)."""
+
+
+@dataclass(frozen=True)
+class Level:
+    """One protocol level on a fixed map: a range of buckets and its scenarios (indices, file order)."""
+
+    value: float
+    buckets: tuple[int, int]
+    scenarios: tuple[int, ...]
+
+    @property
+    def label(self) -> str:
+        lo, hi = self.buckets
+        return f"bucket {lo}" if lo == hi else f"buckets {lo}-{hi}"
+
+
+@dataclass(frozen=True)
+class MapSource:
+    """A loaded map, its scenarios and their split into the protocol's levels."""
+
+    map_path: Path
+    scen_path: Path
+    tiles: np.ndarray
+    scenarios: tuple[Scenario, ...]
+    levels: dict[float, Level]
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (int(self.tiles.shape[0]), int(self.tiles.shape[1]))
+
+
+def resolve_paths(data: dict[str, Any], base: Path) -> dict[str, Any]:
+    """A config file's tables with ``world.map`` and ``world.scenarios`` made absolute against ``base``."""
+    world = data.get("world")
+    if not isinstance(world, dict):
+        return data
+    fixed = dict(world)
+    for key in ("map", "scenarios"):
+        value = fixed.get(key)
+        if isinstance(value, str) and value and not os.path.isabs(value):
+            fixed[key] = str((base / value).resolve())
+    return {**data, "world": fixed}
+
+
+def step_cap(optimal: float, cfg: WorldConfig) -> int:
+    """The step cap of a scenario: ``ceil(scenario_cap_factor x optimal) + scenario_cap_extra``."""
+    return math.ceil(cfg.scenario_cap_factor * float(optimal) - 1e-9) + int(cfg.scenario_cap_extra)
+
+
+def split_levels(scenarios: tuple[Scenario, ...], levels: tuple[float, ...], where: str) -> dict[float, Level]:
+    """The protocol levels as contiguous ranges of distinct buckets (see the module doc)."""
+    buckets = sorted({sc.bucket for sc in scenarios})
+    ordered = sorted(float(v) for v in levels)
+    if len(buckets) < len(ordered):
+        raise WorldSourceError(f"{where}: {len(buckets)} distinct bucket(s) but {len(ordered)} protocol levels; "
+                               f"set [protocol] randomness_levels to at most {len(buckets)} values "
+                               "(each level stands for a range of buckets)")
+    out: dict[float, Level] = {}
+    n, m = len(buckets), len(ordered)
+    for i, value in enumerate(ordered):
+        mine = buckets[i * n // m:(i + 1) * n // m]
+        members = tuple(k for k, sc in enumerate(scenarios) if mine[0] <= sc.bucket <= mine[-1])
+        out[value] = Level(value, (mine[0], mine[-1]), members)
+    return out
+
+
+@lru_cache(maxsize=8)
+def _load(map_name: str, scen_name: str, levels: tuple[float, ...], stamp: tuple) -> MapSource:
+    scen_path = Path(scen_name)
+    if not scen_path.is_file():
+        raise WorldSourceError(f"world.scenarios: {scen_path} does not exist (a relative path is read from "
+                               "the config file's folder)")
+    numbered = numbered_scenarios(scen_path)
+    if not numbered:
+        raise WorldSourceError(f"world.scenarios: {scen_path} holds no scenarios")
+    map_path = Path(map_name) if map_name else resolve_map(scen_path, numbered[0][1].map, numbered[0][0])
+    if not map_path.is_file():
+        raise WorldSourceError(f"world.map: {map_path} does not exist (a relative path is read from the "
+                               "config file's folder)")
+    tiles = read_map(map_path)
+    tiles.flags.writeable = False
+    for number, sc in numbered:
+        check_scenario(scen_path, number, sc, tiles, str(map_path))
+        if sc.start == sc.goal:
+            raise WorldSourceError(f"{scen_path}:{number}: start and goal are the same cell")
+    scenarios = tuple(sc for _, sc in numbered)
+    return MapSource(map_path, scen_path, tiles, scenarios, split_levels(scenarios, levels, str(scen_path)))
+
+
+def _file_stamp(path: str) -> int | None:
+    return os.stat(path).st_mtime_ns if path and os.path.isfile(path) else None
+
+
+def load_map_source(cfg: WorldConfig, levels: tuple[float, ...]) -> MapSource:
+    """The map, scenarios and levels of ``cfg`` (source = "movingai"), cached while the files are unchanged."""
+    return _load(cfg.map, cfg.scenarios, tuple(levels), (_file_stamp(cfg.map), _file_stamp(cfg.scenarios)))
+
+
+class WorldSource(ABC):
+    """Where a run's true worlds come from.
+
+    A source draws case ``episode`` of a protocol level, the same world for every
+    condition and estimate; it states the grid's shape, each episode's step cap, what
+    its levels mean and whether the agent knows the goal from the start.
+    """
+
+    #: ``[world] source`` value that selects this source.
+    kind: ClassVar[str] = ""
+    #: True when every episode plays one fixed map (the report then describes the map).
+    fixed_map: ClassVar[bool] = False
+
+    def __init__(self, levels: tuple[float, ...], episodes_per_level: int, max_steps: int) -> None:
+        self.levels = tuple(float(v) for v in levels)
+        self.episodes_per_level = int(episodes_per_level)
+        self.max_steps = int(max_steps)
+
+    @property
+    @abstractmethod
+    def shape(self) -> tuple[int, int]:
+        """(height, width) of every true world."""
+
+    @abstractmethod
+    def world(self, level: float, episode: int) -> World:
+        """The true world of case ``episode`` of ``level`` (read-only tiles)."""
+
+    def episode_count(self, level: float) -> int:
+        """Episodes ``level`` plays."""
+        return self.episodes_per_level
+
+    def largest_cap(self) -> int:
+        """The largest step cap of the run's episodes."""
+        return self.max_steps
+
+    def unit_size(self, chunk_size: int) -> int:
+        """Episodes per unit of work (rows never depend on it)."""
+        return chunk_size
+
+    def level_labels(self) -> dict[float, str] | None:
+        """What each level stands for, where it is not a goal-randomness level; None otherwise."""
+        return None
+
+    def describe(self) -> dict[str, Any] | None:
+        """What a fixed-map source plays, for the report's opening; None for generated worlds."""
+        return None
+
+    def file_hashes(self) -> dict[str, str]:
+        """SHA-256 of the files the source reads ({} when it reads none)."""
+        return {}
+
+
+#: Generated worlds a process keeps, counted in cells: every condition and estimate of a run plays
+#: the same cases, which a 39-condition paper run would otherwise generate 195 times each.
+WORLD_CACHE_CELLS = 4_000_000
+_generated: dict[tuple, World] = {}
+_generated_cells = 0
+
+
+class GeneratedWorlds(WorldSource):
+    """The paper's generator: case ``episode`` of level ``r`` is :func:`~prism_plan.core.worlds.protocol_world`.
+
+    Generated worlds are kept (read-only) for the process's later units, up to
+    :data:`WORLD_CACHE_CELLS` cells; they are the same worlds either way.
+    """
+
+    kind = "generated"
+
+    def __init__(self, cfg: WorldConfig, seed: int, levels: tuple[float, ...], episodes_per_level: int,
+                 max_steps: int) -> None:
+        super().__init__(levels, episodes_per_level, max_steps)
+        self.cfg, self.seed = cfg, int(seed)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (self.cfg.size, self.cfg.size)
+
+    def world(self, level: float, episode: int) -> World:
+        global _generated_cells
+        key = (float(level), episode, self.seed, self.cfg)
+        world = _generated.get(key)
+        if world is None:
+            world = protocol_world(level, episode, self.seed, self.cfg)
+            world.tiles.flags.writeable = False
+            if _generated_cells + world.tiles.size > WORLD_CACHE_CELLS:
+                _generated.clear()
+                _generated_cells = 0
+            _generated[key] = world
+            _generated_cells += world.tiles.size
+        return world
+
+
+class MovingAIWorlds(WorldSource):
+    """One fixed MovingAI map with the starts and goals of a scenario file (see the module doc)."""
+
+    kind = "movingai"
+    fixed_map = True
+
+    def __init__(self, cfg: WorldConfig, levels: tuple[float, ...], episodes_per_level: int,
+                 max_steps: int) -> None:
+        super().__init__(levels, episodes_per_level, max_steps)
+        self.cfg = cfg
+        self.source = load_map_source(cfg, self.levels)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.source.shape
+
+    def episode_count(self, level: float) -> int:
+        return min(self.episodes_per_level, len(self.source.levels[float(level)].scenarios))
+
+    def unit_size(self, chunk_size: int) -> int:
+        h, w = self.shape
+        return max(1, min(chunk_size, UNIT_CELLS // (h * w)))
+
+    def world(self, level: float, episode: int) -> World:
+        lv = self.source.levels[float(level)]
+        sc = self.source.scenarios[lv.scenarios[episode]]
+        tiles = self.source.tiles.copy()
+        tiles[sc.goal] = GOAL
+        return ScenarioWorld(tiles=tiles, start=sc.start, goal=sc.goal, randomness=float(level),
+                             max_steps=step_cap(sc.optimal, self.cfg), scenario=sc, bucket_range=lv.buckets,
+                             goal_known=self.cfg.scenario_goal_known)
+
+    def largest_cap(self) -> int:
+        src = self.source
+        return max(step_cap(src.scenarios[k].optimal, self.cfg)
+                   for lv in src.levels.values() for k in lv.scenarios[:self.episodes_per_level])
+
+    def level_labels(self) -> dict[float, str]:
+        return {v: lv.label for v, lv in self.source.levels.items()}
+
+    def describe(self) -> dict[str, Any]:
+        out = describe_map_settings(self.cfg)
+        h, w = self.shape
+        out.update(map=self.source.map_path.name, shape=f"{w}×{h}", largest_cap=self.largest_cap(),
+                   levels=[{"value": f"{v:.2f}", "label": lv.label, "episodes": self.episode_count(v)}
+                           for v, lv in sorted(self.source.levels.items())])
+        return out
+
+    def file_hashes(self) -> dict[str, str]:
+        import hashlib
+
+        src = self.source
+        return {role: hashlib.sha256(path.read_bytes()).hexdigest()
+                for role, path in (("map", src.map_path), ("scenarios", src.scen_path))}
+
+
+def describe_map_settings(cfg: WorldConfig) -> dict[str, Any]:
+    """What a MovingAI configuration says, before (or without) reading its files."""
+    return {"map": Path(cfg.map).name if cfg.map else "", "scenarios": Path(cfg.scenarios).name,
+            "connectivity": cfg.connectivity, "factor": f"{cfg.scenario_cap_factor:g}",
+            "extra": cfg.scenario_cap_extra, "goal_known": cfg.scenario_goal_known,
+            "levels": [], "shape": None}
+
+
+#: ``[world] source`` -> the source class.
+SOURCES: dict[str, type[WorldSource]] = {cls.kind: cls for cls in (GeneratedWorlds, MovingAIWorlds)}

@@ -1,1 +1,0 @@
-"""Grid maps beyond the paper's generator: connectivity rules and the MovingAI benchmark format."""

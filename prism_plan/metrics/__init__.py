@@ -1,0 +1,1 @@
+"""Metrics: episode summaries, world-model (Table 2) scores and paired differences."""
