@@ -47,8 +47,10 @@ class Trainer:
 
     def __init__(self, cfg: UNetConfig, seed: int, base: int, levels: tuple[float, ...],
                  world: WorldConfig | None = None, sensors: SensorConfig | None = None,
-                 device: str = "cpu") -> None:
+                 device: str = "cpu", families: Any = None) -> None:
         self.cfg, self.seed, self.base, self.levels = cfg, int(seed), int(base), tuple(levels)
+        #: A worldmodels.unet.family_data.FamilyData: train on world families in place of the paper's generator.
+        self.families = families
         self.world, self.sensors = world or WorldConfig(), sensors or SensorConfig()
         self.device = torch.device(device)
         torch.manual_seed(derive_seed(base, UNET_TRAIN, self.seed, "init"))
@@ -67,8 +69,12 @@ class Trainer:
 
     def step(self) -> dict[str, float]:
         """One optimiser step on batch ``steps_done``."""
-        batch = make_batch(self.cfg.batch_size, np.random.default_rng(batch_seed(self.base, self.seed, self.steps_done)),
-                           self.cfg, self.levels, self.world, self.sensors)
+        rng = np.random.default_rng(batch_seed(self.base, self.seed, self.steps_done))
+        if self.families is not None:
+            from worldmodels.unet.family_data import make_family_batch
+            batch = make_family_batch(self.cfg.batch_size, rng, self.cfg, self.families, self.sensors)
+        else:
+            batch = make_batch(self.cfg.batch_size, rng, self.cfg, self.levels, self.world, self.sensors)
         x = torch.from_numpy(batch.inputs).to(self.device)
         memory = torch.from_numpy(batch.memory).to(self.device)
         truth = torch.from_numpy(batch.truth).to(self.device)
@@ -104,7 +110,18 @@ class Trainer:
 
     # -- persistence ---------------------------------------------------------------
     def meta(self) -> dict[str, Any]:
-        """What the sidecar records."""
+        """What the sidecar records (family runs add what they were trained on)."""
+        meta = self._meta()
+        if self.families is not None:
+            meta.pop("world")  # the paper generator's settings did not make these worlds
+            meta |= {"worlds": self.families.meta(),
+                     "data": f"fresh batch every step: derive_seed({self.base}, {UNET_TRAIN!r}, {self.seed}, "
+                             f"'batch', step); world families {', '.join(self.families.families)} at "
+                             f"{self.families.size}x{self.families.size}, {self.families.split}-split seeds only "
+                             "(worldmodels.unet.family_data)"}
+        return meta
+
+    def _meta(self) -> dict[str, Any]:
         return {"seed": self.seed, "base_seed": self.base, "steps_done": self.steps_done,
                 "steps_planned": self.cfg.steps, "unet": asdict(self.cfg), "levels": list(self.levels),
                 "world": asdict(self.world), "sensors": asdict(self.sensors),
@@ -121,15 +138,23 @@ class Trainer:
         save_state(state_path(out_dir, self.seed), {
             "net": self.net.state_dict(), "opt": self.opt.state_dict(), "steps_done": self.steps_done,
             "history": self.history, "window": self._window, "cpu_s": self.cpu_s, "wall_s": self.wall_s,
-            "config": asdict(self.cfg) | {"walk_weights": list(self.cfg.walk_weights)}})
+            "config": self._config()})
         save_checkpoint(out_dir / f"seed-{self.seed}.safetensors", self.net, self.meta())
+
+    def _config(self) -> dict[str, Any]:
+        """The settings a resumed run must share (family runs: also what they train on)."""
+        config = asdict(self.cfg) | {"walk_weights": list(self.cfg.walk_weights)}
+        if self.families is not None:
+            config["worlds"] = self.families.meta()
+        return config
 
     def resume(self, out_dir: str | Path) -> None:
         """Continue from ``out_dir``'s state; its training configuration must match this one's."""
         state = load_state(state_path(out_dir, self.seed))
-        ours = asdict(self.cfg) | {"walk_weights": list(self.cfg.walk_weights)}
+        ours = self._config()
         stored = state["config"]
-        differ = sorted(k for k in ours if k not in _FREE and stored.get(k) != ours[k])
+        keys = set(ours) | ({"worlds"} & set(stored))  # a family state never resumes as a paper run
+        differ = sorted(k for k in keys if k not in _FREE and stored.get(k) != ours.get(k))
         if differ:
             listed = ", ".join(f"{k}={stored.get(k)!r}" for k in differ)
             raise CheckpointError(f"{state_path(out_dir, self.seed)} was trained with other unet settings "
