@@ -188,3 +188,11 @@ def test_split_worlds_are_the_worlds_of_their_seeds():
 def test_bad_input_names_what_is_accepted(args, accepted):
     with pytest.raises(ValueError, match=accepted.replace(".", r"\.")):
         draw(*args, np.random.default_rng(0))
+
+
+@pytest.mark.parametrize("size", [8, 32], ids=lambda s: f"{s}x{s}")
+def test_dense_random_worlds_redraw_pairs_cut_off_by_walls(size):
+    """At density 0.3 walls wall off pockets; a pair from two pockets must be redrawn, never returned."""
+    for seed in range(300):
+        world = _world("random", size, 1.0, seed)
+        assert bfs_moves(world.tiles, world.start, world.goal, 4, WALL) > 0, f"seed {seed}"
