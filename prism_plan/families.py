@@ -65,7 +65,7 @@ class Splits:
     seen in training, in any family.
     """
 
-    train: range = range(0, 100_000_000)
+    train: range = range(100_000_000)
     validation: range = range(100_000_000, 100_100_000)
     test: range = range(200_000_000, 200_100_000)
 

@@ -6,7 +6,16 @@ import numpy as np
 import pytest
 
 from prism_plan import families as fam
-from prism_plan.families import FAMILIES, LEVELS, Splits, components, draw, parameters, split_world, world_rng
+from prism_plan.families import (
+    FAMILIES,
+    LEVELS,
+    Splits,
+    components,
+    draw,
+    parameters,
+    split_world,
+    world_rng,
+)
 from prism_plan.maps.connectivity import bfs_moves
 from prism_plan.tiles import EMPTY, GOAL, WALL
 
@@ -164,7 +173,7 @@ def test_splits_are_disjoint(name):
 
 def test_overlapping_splits_are_refused():
     with pytest.raises(ValueError, match="overlap"):
-        Splits(train=range(0, 100), validation=range(50, 60), test=range(200, 300))
+        Splits(train=range(100), validation=range(50, 60), test=range(200, 300))
 
 
 def test_split_worlds_are_the_worlds_of_their_seeds():

@@ -15,13 +15,13 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.colors import ListedColormap  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.colors import ListedColormap
 
-from prism_plan.families import FAMILIES, LEVELS, parameters, split_world  # noqa: E402
-from prism_plan.maps.connectivity import bfs_moves  # noqa: E402
-from prism_plan.tiles import WALL  # noqa: E402
+from prism_plan.families import FAMILIES, LEVELS, parameters, split_world
+from prism_plan.maps.connectivity import bfs_moves
+from prism_plan.tiles import WALL
 
 SIZE = 32
 

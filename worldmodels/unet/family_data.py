@@ -118,7 +118,7 @@ def make_family_batch(n: int, rng: np.random.Generator, cfg: UNetConfig, data: F
     sensors = sensors or SensorConfig()
     weights = np.asarray(cfg.walk_weights, dtype=float)
     weights = weights / weights.sum()
-    max_moves = int(round(cfg.explore_steps_max * data.size / 10))
+    max_moves = round(cfg.explore_steps_max * data.size / 10)
     inputs, truth, memories = [], [], []
     for _ in range(n):
         name = data.families[int(rng.integers(len(data.families)))]
