@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from prism_plan import families as fam
-from prism_plan.families import (
+from prism_plan.core import families as fam
+from prism_plan.core.families import (
     FAMILIES,
     LEVELS,
     Splits,
@@ -16,8 +16,8 @@ from prism_plan.families import (
     split_world,
     world_rng,
 )
-from prism_plan.maps.connectivity import bfs_moves
-from prism_plan.tiles import EMPTY, GOAL, WALL
+from prism_plan.core.connectivity import bfs_moves
+from prism_plan.core.tiles import EMPTY, GOAL, WALL
 
 NAMES = list(FAMILIES)
 LEVEL_IDS = [f"level-{v}" for v in LEVELS]

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from prism_plan import families as fam
+from prism_plan.core import families as fam
 from prism_plan.cli import main as cli
 from worldmodels.unet import family_data
 from worldmodels.unet.checkpoints import CheckpointError
@@ -48,7 +48,7 @@ def test_a_given_goal_is_in_every_snapshot(goal_known):
 def test_distance_field_is_the_bfs_distance():
     world = fam.draw("maze", 16, 0.75, np.random.default_rng(2))
     field = distance_field(world.tiles, world.goal)
-    from prism_plan.maps.connectivity import bfs_moves
+    from prism_plan.core.connectivity import bfs_moves
     assert field[world.start] == bfs_moves(world.tiles, world.start, world.goal, 4, fam.WALL)
     assert (field[world.tiles == fam.WALL] == -1).all()
 

@@ -19,6 +19,8 @@ GROUPS = {
     "planner": "prism_plan.planners",
     "worldmodel": "prism_plan.worldmodels",
     "policy": "prism_plan.policies",
+    #: A world source: ``rooms = "prism_plan.core.sources:RoomsWorlds"`` is ``[world] source = "rooms"``.
+    "world": "prism_plan.worlds",
     #: A plug-in's configuration section: ``gan = "worldmodels.gan.config:GANConfig"`` is ``[gan]``.
     "config_section": "prism_plan.config_sections",
     #: A plug-in's sub-command: ``"train.gan" = "module:command"`` is ``prism-plan train gan``.

@@ -64,6 +64,8 @@ class ProtocolConfig:
     """Estimates per condition: checkpoints for learned models, realizations otherwise (paper: 5)."""
     seed: int = 0
     """Base seed from which every world, agent and training seed is derived."""
+    split: str = "test"
+    """Which worlds the protocol plays: "test" (the evaluation worlds: the paper's for its generator, a family's test split) or "tune" (a disjoint set, for choosing budgets and architectures without touching the test worlds)."""
     chunk_size: int = 200
     """Episodes per unit of work (and per database commit); the lockstep engine steps a unit's episodes together, so larger units give larger batches (not the paper's; results do not depend on it)."""
 

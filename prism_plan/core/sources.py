@@ -68,6 +68,8 @@ from prism_plan.core.movingai import (
     resolve_map,
 )
 from prism_plan.core.tiles import GOAL
+from prism_plan.core import families
+from prism_plan.core.settings import resolve_max_steps
 from prism_plan.core.worlds import World, WorldConfig, protocol_world
 
 #: Cells a unit of work may hold across its episodes' true worlds (see the module doc).
@@ -198,10 +200,24 @@ class WorldSource(ABC):
     #: True when every episode plays one fixed map (the report then describes the map).
     fixed_map: ClassVar[bool] = False
 
-    def __init__(self, levels: tuple[float, ...], episodes_per_level: int, max_steps: int) -> None:
+    def __init__(self, cfg: WorldConfig, seed: int, levels: tuple[float, ...], episodes_per_level: int,
+                 max_steps: int, split: str = "test") -> None:
+        """Every source is built from the same settings (a third-party source too).
+
+        ``cfg`` is the ``[world]`` section, ``seed`` the protocol's base seed, ``levels`` and
+        ``episodes_per_level`` the protocol's grid, ``max_steps`` the navigation cap (0: auto,
+        one step per cell) and ``split`` the protocol's split: ``test`` (the evaluation worlds)
+        or ``tune`` (worlds set aside for choosing budgets and architectures).
+        """
+        if split not in SPLITS:
+            raise WorldSourceError(f"protocol.split = {split!r}; accepted: {', '.join(SPLITS)}")
+        self.cfg, self.seed, self.split = cfg, int(seed), split
         self.levels = tuple(float(v) for v in levels)
         self.episodes_per_level = int(episodes_per_level)
-        self.max_steps = int(max_steps)
+        self.max_steps = resolve_max_steps(int(max_steps), *self.shape)
+
+    #: Whether the agent knows the goal cell from the first step (the terrain it must still sense).
+    goal_known: bool = False
 
     @property
     @abstractmethod
@@ -253,21 +269,21 @@ class GeneratedWorlds(WorldSource):
 
     kind = "generated"
 
-    def __init__(self, cfg: WorldConfig, seed: int, levels: tuple[float, ...], episodes_per_level: int,
-                 max_steps: int) -> None:
-        super().__init__(levels, episodes_per_level, max_steps)
-        self.cfg, self.seed = cfg, int(seed)
-
     @property
     def shape(self) -> tuple[int, int]:
         return (self.cfg.size, self.cfg.size)
 
+    @property
+    def base_seed(self) -> int:
+        """The protocol seed of the worlds played: the given one on ``test``, a disjoint range on ``tune``."""
+        return self.seed if self.split == "test" else TUNE_SEED_OFFSET + self.seed
+
     def world(self, level: float, episode: int) -> World:
         global _generated_cells
-        key = (float(level), episode, self.seed, self.cfg)
+        key = (float(level), episode, self.base_seed, self.cfg)
         world = _generated.get(key)
         if world is None:
-            world = protocol_world(level, episode, self.seed, self.cfg)
+            world = protocol_world(level, episode, self.base_seed, self.cfg)
             world.tiles.flags.writeable = False
             if _generated_cells + world.tiles.size > WORLD_CACHE_CELLS:
                 _generated.clear()
@@ -283,11 +299,13 @@ class MovingAIWorlds(WorldSource):
     kind = "movingai"
     fixed_map = True
 
-    def __init__(self, cfg: WorldConfig, levels: tuple[float, ...], episodes_per_level: int,
-                 max_steps: int) -> None:
-        super().__init__(levels, episodes_per_level, max_steps)
-        self.cfg = cfg
-        self.source = load_map_source(cfg, self.levels)
+    def __init__(self, cfg: WorldConfig, seed: int, levels: tuple[float, ...], episodes_per_level: int,
+                 max_steps: int, split: str = "test") -> None:
+        if not cfg.scenarios:
+            raise WorldSourceError('world.source = "movingai" needs world.scenarios = "FILE.scen"')
+        self.source = load_map_source(cfg, tuple(float(v) for v in levels))
+        super().__init__(cfg, seed, levels, episodes_per_level, max_steps, split)
+        self.goal_known = cfg.scenario_goal_known
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -341,5 +359,98 @@ def describe_map_settings(cfg: WorldConfig) -> dict[str, Any]:
             "levels": [], "shape": None}
 
 
-#: ``[world] source`` -> the source class.
-SOURCES: dict[str, type[WorldSource]] = {cls.kind: cls for cls in (GeneratedWorlds, MovingAIWorlds)}
+@dataclass(frozen=True)
+class FamilyWorld(World):
+    """A true world drawn from a world family; ``goal_known`` as the source says."""
+
+    goal_known: bool = False
+    seed: int = 0
+    """The world's seed within its family's split (:func:`prism_plan.core.families.world_rng`)."""
+
+
+class FamilyWorlds(WorldSource):
+    """A world family of :mod:`prism_plan.core.families` at ``[world] size``.
+
+    Case ``episode`` of level ``r`` is the world of seed ``split.start + seed x
+    EPISODE_STRIDE + episode`` of the family's ``test`` split (``tune``: its
+    ``validation`` split), so no evaluation world is ever a training world: training
+    draws from the ``train`` split only.  ``[world] family_goal_known`` gives the agent the
+    goal cell from the start (as MovingAI queries do); by default it must find it.
+    """
+
+    family: ClassVar[str] = ""
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (self.cfg.size, self.cfg.size)
+
+    @property
+    def goal_known(self) -> bool:  # type: ignore[override]
+        return self.cfg.family_goal_known
+
+    def seeds(self) -> range:
+        """The family split this source plays."""
+        return families.family(self.family).splits.of("test" if self.split == "test" else "validation")
+
+    def world_seed(self, episode: int) -> int:
+        split = self.seeds()
+        index = self.seed * EPISODE_STRIDE + int(episode)
+        if not 0 <= index < len(split):
+            raise WorldSourceError(f"protocol.seed = {self.seed} with {episode + 1} episodes leaves the "
+                                   f"{self.family} family's {len(split)}-world split; use a smaller seed")
+        return split[index]
+
+    def world(self, level: float, episode: int) -> World:
+        seed = self.world_seed(episode)
+        drawn = families.draw(self.family, self.cfg.size, level,
+                              families.world_rng(self.family, self.cfg.size, level, seed))
+        drawn.tiles.flags.writeable = False
+        return FamilyWorld(tiles=drawn.tiles, start=drawn.start, goal=drawn.goal, randomness=float(level),
+                           goal_known=self.goal_known, seed=seed)
+
+    def level_labels(self) -> dict[float, str]:
+        spec = families.family(self.family)
+        return {v: f"{spec.parameter} {families.parameters(self.family, self.cfg.size, v):g}" for v in self.levels
+                if any(abs(v - x) < 1e-9 for x in families.LEVELS)}
+
+
+class RoomsWorlds(FamilyWorlds):
+    """Rooms joined by doors (:mod:`prism_plan.core.families`: ``rooms``)."""
+
+    kind = family = "rooms"
+
+
+class MazeWorlds(FamilyWorlds):
+    """Corridors of a width (:mod:`prism_plan.core.families`: ``maze``)."""
+
+    kind = family = "maze"
+
+
+class RandomWorlds(FamilyWorlds):
+    """Uniform obstacles at a density (:mod:`prism_plan.core.families`: ``random``)."""
+
+    kind = family = "random"
+
+
+class WarehouseWorlds(FamilyWorlds):
+    """Shelf blocks and aisles (:mod:`prism_plan.core.families`: ``warehouse``)."""
+
+    kind = family = "warehouse"
+
+
+class CavesWorlds(FamilyWorlds):
+    """Cellular-automaton caverns (:mod:`prism_plan.core.families`: ``caves``)."""
+
+    kind = family = "caves"
+
+
+#: Episodes a protocol seed reserves in a family split: seed s plays split worlds s*STRIDE + e.
+EPISODE_STRIDE = 10_000
+#: Protocol splits: ``test`` plays the evaluation worlds, ``tune`` a disjoint set for choosing settings.
+SPLITS = ("test", "tune")
+#: ``tune`` on the paper's generator plays base seed ``TUNE_SEED_OFFSET + protocol.seed``.
+TUNE_SEED_OFFSET = 1_000_003
+
+#: The built-in sources by ``[world] source`` (registered as entry points in ``prism_plan.worlds``).
+SOURCES: dict[str, type[WorldSource]] = {cls.kind: cls for cls in (
+    GeneratedWorlds, MovingAIWorlds, RoomsWorlds, MazeWorlds, RandomWorlds, WarehouseWorlds, CavesWorlds)}

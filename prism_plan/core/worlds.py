@@ -60,7 +60,7 @@ class WorldConfig:
     connectivity: int = 4
     """Grid moves: 4 (the paper's) or 8 (MovingAI's: diagonals cost √2, no corner cutting)."""
     source: str = "generated"
-    """Where worlds come from: "generated" (the paper's generator) or "movingai" (a map and its scenarios)."""
+    """Where worlds come from: "generated" (the paper's generator), "movingai" (a map and its scenarios), a world family ("rooms", "maze", "random", "warehouse", "caves") or any source registered in the entry-point group prism_plan.worlds (`prism-plan list`)."""
     map: str = ""
     """source = "movingai": the .map file (relative to the config file or absolute; empty: the one the scenarios name)."""
     scenarios: str = ""
@@ -71,20 +71,20 @@ class WorldConfig:
     """source = "movingai": the constant of the step cap (see scenario_cap_factor)."""
     scenario_goal_known: bool = True
     """source = "movingai": the agent knows the goal cell from the start (a query's goal is given; the terrain is not); false: the goal is a tile to find, as on generated worlds."""
+    family_goal_known: bool = False
+    """source = a world family: the agent knows the goal cell from the start; false (the paper's setting): the goal is a tile to find."""
 
     def __post_init__(self) -> None:
         if self.deviations not in DEVIATION_MODES:
             raise ValueError(f"world.deviations = {self.deviations!r}; accepted: {', '.join(DEVIATION_MODES)}")
         if isinstance(self.connectivity, bool) or self.connectivity not in (4, 8):
             raise ValueError(f"world.connectivity = {self.connectivity!r}; accepted: 4, 8")
-        if self.source not in WORLD_SOURCES:
-            raise ValueError(f"world.source = {self.source!r}; accepted: {', '.join(WORLD_SOURCES)}")
         if self.source == "movingai" and not self.scenarios:
             raise ValueError('world.source = "movingai" needs world.scenarios = "FILE.scen"')
 
 
-#: Values of ``world.source`` (see :mod:`prism_plan.core.sources`).
-WORLD_SOURCES = ("generated", "movingai")
+#: The built-in values of ``world.source`` (see :mod:`prism_plan.core.sources`); plug-ins add theirs.
+WORLD_SOURCES = ("generated", "movingai", "rooms", "maze", "random", "warehouse", "caves")
 
 
 DEVIATION_MODES = ("perpendicular-or-backward", "perpendicular")

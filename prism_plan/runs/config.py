@@ -272,7 +272,20 @@ def load_config(profile: str = "paper", path: str | Path | None = None,
         config = apply_overrides(config, resolve_paths(data, path.parent), str(path))
     if overrides:
         config = apply_overrides(config, overrides)
+    check_world_source(config)
     return resolve_step_cap(config)
+
+
+def check_world_source(config: Config) -> None:
+    """``[world] source`` names a registered world source, and ``[protocol] split`` a split."""
+    known = registry.names("world")
+    if config.world.source not in known:
+        raise ConfigError(f"world.source = {config.world.source!r} is not a registered world source; "
+                          f"known: {', '.join(known)}")
+    from prism_plan.core.sources import SPLITS
+
+    if config.protocol.split not in SPLITS:
+        raise ConfigError(f"protocol.split = {config.protocol.split!r}; accepted: {', '.join(SPLITS)}")
 
 
 def resolve_step_cap(config: Config) -> Config:

@@ -27,12 +27,12 @@ from pathlib import Path
 
 import numpy as np
 
-from prism_plan.config import load_config
-from prism_plan.families import FAMILIES, LEVELS, split_world
-from prism_plan.harness import condition_parts, planner_condition
-from prism_plan.navigation import run_episode
-from prism_plan.seeds import derive_seed
-from prism_plan.worlds import World
+from prism_plan.runs.config import load_config
+from prism_plan.core.families import FAMILIES, LEVELS, split_world
+from prism_plan.runs.harness import condition_parts, planner_condition
+from prism_plan.episodes.navigation import run_episode
+from prism_plan.core.seeds import derive_seed
+from prism_plan.core.worlds import World
 
 SIZE = 32
 NO_LEARNING = (("memory", "astar"), ("centre-prior", "astar-risk"))

@@ -19,9 +19,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import ListedColormap
 
-from prism_plan.families import FAMILIES, LEVELS, parameters, split_world
-from prism_plan.maps.connectivity import bfs_moves
-from prism_plan.tiles import WALL
+from prism_plan.core.families import FAMILIES, LEVELS, parameters, split_world
+from prism_plan.core.connectivity import bfs_moves
+from prism_plan.core.tiles import WALL
 
 SIZE = 32
 

@@ -28,7 +28,7 @@ from prism_plan.errors import user_errors
               help="TOML file of overrides, e.g. a [unet] table.")
 @click.option("--threads", default=1, show_default=True, type=click.IntRange(1, 64), help="Torch CPU threads.")
 @click.option("--worlds", default=None, metavar="FAMILY[,FAMILY...]",
-              help="Train on world families (prism_plan.families: rooms, maze, random, warehouse, caves), their "
+              help="Train on world families (prism_plan.core.families: rooms, maze, random, warehouse, caves), their "
                    "train-split seeds only; default: the paper's generator.")
 @click.option("--size", default=None, type=int, help="World side with --worlds (8..256; default 32).")
 @click.option("--goal-known/--goal-unknown", default=True, show_default=True,

@@ -1,11 +1,11 @@
-"""Training batches from world families (:mod:`prism_plan.families`), drawn from their train split only.
+"""Training batches from world families (:mod:`prism_plan.core.families`), drawn from their train split only.
 
 ``prism-plan train unet --worlds rooms,maze --size 32`` trains on these in place
 of the paper's generator (:mod:`worldmodels.unet.data`, unchanged).  Each example:
 
 * a family uniform over the listed ones, a level uniform over the five, and a
   world seed uniform over the family's **train** seed range; the world is
-  :func:`prism_plan.families.draw` with that seed's generator, so a training
+  :func:`prism_plan.core.families.draw` with that seed's generator, so a training
   world is by construction never a validation or test world;
 * the agent at the start, with the goal cell in memory from the first step when
   the goal is given (``goal_known``, as a MovingAI query and the navigation loop
@@ -32,12 +32,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from prism_plan.encoding import encode_input
-from prism_plan.exploration import Explorer
-from prism_plan.families import LEVELS, check_size, draw, family, world_rng
-from prism_plan.memory import Memory
-from prism_plan.sensing import SensorConfig, sense
-from prism_plan.tiles import GOAL, WALL, Cell, neighbours
+from prism_plan.core.encoding import encode_input
+from prism_plan.core.exploration import Explorer
+from prism_plan.core.families import LEVELS, check_size, draw, family, world_rng
+from prism_plan.core.memory import Memory
+from prism_plan.core.sensing import SensorConfig, sense
+from prism_plan.core.tiles import GOAL, WALL, Cell, neighbours
 from worldmodels.unet.config import UNetConfig
 from worldmodels.unet.data import WALKS, Batch
 

@@ -42,16 +42,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from prism_plan.maps.connectivity import bfs_moves
-from prism_plan.seeds import derive_seed
-from prism_plan.tiles import EMPTY, GOAL, WALL
-from prism_plan.worlds import World
+from prism_plan.core.connectivity import bfs_moves
+from prism_plan.core.seeds import derive_seed
+from prism_plan.core.tiles import EMPTY, GOAL, WALL
+from prism_plan.core.worlds import World
 
 #: The protocol's five randomness levels; on a family each stands for one parameter value.
 LEVELS: tuple[float, ...] = (0.0, 0.25, 0.5, 0.75, 1.0)
 MIN_SIZE, MAX_SIZE = 8, 256
 PAIR_TRIES, MAP_TRIES = 200, 50
-#: Stream tag of family worlds (beside prism_plan.seeds' tags).
+#: Stream tag of family worlds (beside prism_plan.core.seeds' tags).
 FAMILY_WORLD = "family-world"
 
 
