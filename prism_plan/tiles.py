@@ -45,8 +45,11 @@ class TraversalCosts:
     """Cost of entering a cell of each type (paper: slippery 3.0, all else 1.0)."""
 
     empty: float = 1.0
+    """Cost of entering an empty cell (paper: 1.0; every cost must be >= 1.0, for A*'s heuristic)."""
     slippery: float = 3.0
+    """Cost of entering a slippery cell (paper: 3.0; MovingAI's optimal lengths need 1.0)."""
     goal: float = 1.0
+    """Cost of entering the goal cell (paper: 1.0)."""
     #: Unknown cells are passable for the planner: the paper's A* filters only
     #: walls and out-of-bounds cells, and charges "1.0 for all other tile types".
     unknown: float = 1.0
