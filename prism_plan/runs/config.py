@@ -278,7 +278,7 @@ def load_config(profile: str = "paper", path: str | Path | None = None,
 
 def check_world_source(config: Config) -> None:
     """``[world] source`` names a registered world source, and ``[protocol] split`` a split."""
-    known = registry.names("world")
+    known = sorted(registry.names("world"))
     if config.world.source not in known:
         raise ConfigError(f"world.source = {config.world.source!r} is not a registered world source; "
                           f"known: {', '.join(known)}")
