@@ -181,13 +181,13 @@ def execute(units: Sequence[WorkUnit], config: Config, workers: int,
             executor: str | None = None, ray_address: str | None = None) -> None:
     """Run units on ``executor``; hand each unit's rows to ``on_rows`` as it finishes.
 
-    ``executor`` None means ``processes``; ``processes`` with one worker or one
+    ``executor`` None means the configured one (``harness.executor``, by default ``processes``); ``processes`` with one worker or one
     unit runs in this process (a pool of one gains nothing).  At most two units per worker (per Ray CPU) are in flight,
     so rows reach the store as units finish, not at the end.
     """
     from prism_plan.harness import run_unit
 
-    executor = executor or "processes"
+    executor = executor or getattr(config.harness, "executor", None) or "processes"
     if executor == "processes" and (workers <= 1 or len(units) <= 1):
         executor = "local"
     with open_executor(executor, workers, ray_address) as (pool, in_flight):

@@ -1,5 +1,5 @@
 """Command-line consistency: help on every option, one --profile choice and one --device
-default everywhere, broken plug-ins flagged by `list` and skipped by a default compare,
+default everywhere, broken plug-ins flagged by `list --check` and skipped by a default compare,
 duplicate names run once."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from plugin_dist import make_plugin_dist
 
 from prism_plan import registry
 from prism_plan.cli import main
-from prism_plan.commands.compare import _names
+from prism_plan.comparison import select_names as _names
 from prism_plan.config import PROFILE_NAMES
 
 
@@ -55,8 +55,11 @@ def broken_plugin(tmp_path, monkeypatch):
     registry.clear_cache()
 
 
-def test_list_flags_a_plugin_that_fails_to_load(broken_plugin):
-    result = CliRunner().invoke(main, ["list"])
+def test_list_check_flags_a_plugin_that_fails_to_load(broken_plugin):
+    plain = CliRunner().invoke(main, ["list"])  # metadata only: listed, not imported, so not judged
+    assert plain.exit_code == 0 and "BROKEN" not in plain.stdout and "broken_mod:Planner" in plain.stdout
+    assert "list --check" in plain.stderr
+    result = CliRunner().invoke(main, ["list", "--check"])
     assert result.exit_code == 0, result.output
     line = next(line for line in result.stdout.splitlines() if line.strip().startswith("broken"))
     assert "BROKEN" in line and "needs libfoo" in line and "broken-dist" in line

@@ -6,153 +6,12 @@ scenarios instead (:mod:`prism_plan.maps.bench`).
 
 from __future__ import annotations
 
-import json
-import platform
-import time
 from pathlib import Path
-from typing import Any
 
 import click
 
 from prism_plan.cliutil import profile_option
-from prism_plan.errors import UserError, user_errors
-
-_PAGE = """<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><title>prism-plan bench</title>
-<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse;margin:1em 0}
-td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}th{background:#eee}
-td:first-child{text-align:left}</style></head><body>
-<h1>Planner micro-benchmark</h1>
-<p>Fully known worlds at randomness 1.0, seed {{ meta.seed }}; {{ meta.python }} on {{ meta.machine }};
-{{ meta.elapsed_s|round(1) }} s. Latency is per query (all queries, successful or not);
-cost ratio is the valid path's cost over the A* optimum.</p>
-<img src="bench.png" alt="latency and cost ratio per planner and size" style="max-width:100%">
-<h2>Planners</h2>
-<table><tr><th>planner</th><th>size</th><th>worlds</th><th>success</th><th>no path</th><th>invalid</th>
-<th>exception</th><th>median ms</th><th>p95 ms</th><th>cost / A* (mean)</th><th>max</th></tr>
-{% for r in planners %}<tr><td>{{ r.planner }}</td><td>{{ r.size }}</td><td>{{ r.worlds }}</td>
-<td>{{ '%.3f'|format(r.success) }}</td><td>{{ r['no-path'] }}</td><td>{{ r.invalid }}</td><td>{{ r.exception }}</td>
-<td>{{ '%.3f'|format(r.median_ms) }}</td><td>{{ '%.3f'|format(r.p95_ms) }}</td>
-<td>{{ '%.3f'|format(r.cost_ratio_mean) if r.cost_ratio_mean is not none else '-' }}</td>
-<td>{{ '%.3f'|format(r.cost_ratio_max) if r.cost_ratio_max is not none else '-' }}</td></tr>
-{% endfor %}</table>
-{% if astar %}<h2>A* implementations (&micro;s per query)</h2>
-<table><tr>{% for k in astar[0].keys() %}<th>{{ k }}</th>{% endfor %}</tr>
-{% for r in astar %}<tr>{% for v in r.values() %}<td>{{ '%.2f'|format(v) if v is float else v }}</td>{% endfor %}</tr>
-{% endfor %}</table>{% endif %}
-<h2>Configuration</h2><pre>{{ meta.ompl }}</pre>
-</body></html>
-"""
-
-
-_MAPS_PAGE = """<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><title>prism-plan bench: maps</title>
-<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse;margin:1em 0}
-td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}th{background:#eee}
-td:first-child{text-align:left}.bad{background:#fdd}</style></head><body>
-<h1>Planners on MovingAI maps</h1>
-<p>Fully known maps, {{ meta.connectivity }}-connected, seed {{ meta.seed }}; {{ meta.python }} on
-{{ meta.machine }}; {{ meta.elapsed_s|round(1) }} s.  Time is per query (<code>plan()</code> alone);
-cost ratio is a valid path's cost over the scenario's optimal length; a scenario is flagged when its
-cost differs from the optimal length by more than {{ meta.tolerance }} or it got no valid path.</p>
-<img src="bench.png" alt="time per query and cost ratio per planner and map" style="max-width:100%">
-{% for m in maps %}<h2>{{ m.meta.map }} ({{ m.meta.scenarios }} scenarios from {{ m.meta.scen or 'random draws' }};
-optimal lengths: {{ m.meta.optimal_from }})</h2>
-<table><tr><th>planner</th><th>searched</th><th>valid</th><th>no path</th><th>invalid</th><th>exception</th>
-<th>median ms</th><th>p95 ms</th><th>cost / optimal (mean)</th><th>max</th><th>flagged</th></tr>
-{% for r in m.planners %}<tr{% if r.flagged %} class="bad"{% endif %}><td>{{ r.planner }}</td>
-<td>{{ r.connectivity }}-conn.</td><td>{{ r.valid }}</td><td>{{ r['no-path'] }}</td><td>{{ r.invalid }}</td>
-<td>{{ r.exception }}</td><td>{{ '%.3f'|format(r.median_ms) }}</td><td>{{ '%.3f'|format(r.p95_ms) }}</td>
-<td>{{ '%.4f'|format(r.cost_ratio_mean) if r.cost_ratio_mean is not none else '-' }}</td>
-<td>{{ '%.4f'|format(r.cost_ratio_max) if r.cost_ratio_max is not none else '-' }}</td><td>{{ r.flagged }}</td></tr>
-{% endfor %}</table>
-{% for r in m.planners if r.flagged %}<details><summary>{{ r.planner }}: {{ r.flagged }} flagged scenarios</summary>
-<table><tr><th>#</th><th>bucket</th><th>start (row, col)</th><th>goal</th><th>optimal</th><th>cost</th><th>outcome</th></tr>
-{% for q in r.scenarios if q.flagged %}<tr><td>{{ q.index }}</td><td>{{ q.bucket }}</td><td>{{ q.start }}</td>
-<td>{{ q.goal }}</td><td>{{ '%.6f'|format(q.optimal) }}</td>
-<td>{{ '%.6f'|format(q.cost) if q.cost is not none else '-' }}</td><td>{{ q.outcome }}</td></tr>
-{% endfor %}</table></details>{% endfor %}{% endfor %}
-</body></html>
-"""
-
-_MAP_COLUMNS = [("planner", "planner", ""), ("connectivity", "conn", "d"), ("queries", "queries", "d"),
-                ("valid", "valid", "d"), ("no-path", "no path", "d"), ("invalid", "invalid", "d"),
-                ("exception", "exception", "d"), ("median_ms", "median ms", ".3f"), ("p95_ms", "p95 ms", ".3f"),
-                ("cost_ratio_mean", "cost/opt", ".4f"), ("cost_ratio_max", "max", ".4f"),
-                ("flagged", "flagged", "d")]
-_WORLD_COLUMNS = [("planner", "planner", ""), ("size", "size", "d"), ("worlds", "worlds", "d"),
-                  ("success", "success", ".3f"), ("median_ms", "median ms", ".3f"), ("p95_ms", "p95 ms", ".3f"),
-                  ("cost_ratio_mean", "cost/A*", ".3f"), ("cost_ratio_max", "max", ".3f")]
-
-
-def _parse_ints(text: str, what: str) -> list[int]:
-    try:
-        values = [int(x) for x in text.split(",") if x.strip()]
-    except ValueError:
-        raise UserError(f"{what} must be comma-separated integers, got {text!r}") from None
-    if not values or any(v < 3 for v in values):
-        raise UserError(f"{what} must be integers >= 3, got {text!r}")
-    return values
-
-
-def _bars(groups: list[tuple[str, list[dict[str, Any]]]], titles: tuple[str, str], path: Path) -> None:
-    """Median time per query (log) and cost ratio per planner, one bar per group (size or map)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    names = sorted({r["planner"] for _, rows in groups for r in rows})
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
-    width = 0.8 / max(len(groups), 1)
-    for k, (label, rows) in enumerate(groups):
-        by = {r["planner"]: r for r in rows}
-        xs = [i + k * width for i in range(len(names))]
-        axes[0].bar(xs, [by[n]["median_ms"] if n in by else 0 for n in names], width, label=label)
-        axes[1].bar(xs, [(by[n]["cost_ratio_mean"] or 0) if n in by else 0 for n in names], width)
-    for ax, title in zip(axes, titles):
-        ax.set_xticks([i + width * (len(groups) - 1) / 2 for i in range(len(names))], names, rotation=45,
-                      ha="right")
-        ax.set_title(title)
-    axes[0].set_yscale("log")
-    axes[1].set_ylim(0.9, None)
-    axes[0].legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-
-
-def _figure(records: list[dict[str, Any]], path: Path) -> None:
-    sizes = sorted({r["size"] for r in records})
-    _bars([(f"{size}x{size}", [r for r in records if r["size"] == size]) for size in sizes],
-          ("median latency per query (ms, log)", "path cost / A* optimum"), path)
-
-
-def _maps_figure(maps: list[dict[str, Any]], path: Path) -> None:
-    _bars([(m["meta"]["map"], m["planners"]) for m in maps],
-          ("median time per query (ms, log)", "path cost / optimal length"), path)
-
-
-def _run_maps(map_paths: tuple[Path, ...], scen_path: Path | None, connectivity: int, count: int,
-              names: list[str], config: Any, seed: int) -> list[dict[str, Any]]:
-    from prism_plan import bench
-    from prism_plan.maps import bench as maps_bench
-
-    if scen_path is not None and len(map_paths) != 1:
-        raise UserError(f"--scen goes with exactly one --maps, got {len(map_paths)} maps")
-    inputs = [(p, *maps_bench.read_inputs(p, scen_path, count, seed, connectivity, config.costs))
-              for p in map_paths]  # every file is checked before any planner runs
-    maps = []
-    for map_path, tiles, scen, scenarios in inputs:
-        click.echo(f"{map_path.name}: {tiles.shape[1]}x{tiles.shape[0]}, {len(scenarios)} scenarios "
-                   f"({scen.name if scen else 'drawn at random; optimal = A*'}), {connectivity}-connected")
-        planners = maps_bench.bench_scenarios(tiles, scenarios, names, config, connectivity, seed, click.echo)
-        maps.append({"meta": maps_bench.scenario_meta(map_path, scen, scenarios, connectivity, config.costs),
-                     "planners": planners})
-        click.echo("")
-        click.echo(bench.format_table(planners, _MAP_COLUMNS))
-        click.echo("")
-    return maps
+from prism_plan.errors import user_errors
 
 
 @click.command("bench")
@@ -189,54 +48,8 @@ def command(out_dir: Path, planner_names: str | None, sizes: str, worlds_text: s
     default; with --maps, a MovingAI map's scenarios (cost over their optimal
     lengths, every disagreeing scenario flagged).
     """
-    from dataclasses import asdict
+    from prism_plan.api_bench import benchmark
 
-    from jinja2 import Environment
-
-    from prism_plan import bench, registry
-    from prism_plan.config import load_config
-
-    config = load_config(profile, config_path)
-    names = registry.names("planner")
-    if planner_names:
-        names = [n.strip() for n in planner_names.split(",") if n.strip()]
-        for n in names:
-            registry.resolve("planner", n)  # unknown names fail before any work
-    t0 = time.perf_counter()
-    meta: dict[str, Any] = {"seed": seed, "profile": profile, "python": platform.python_version(),
-                            "machine": platform.machine()}
-    if map_paths:
-        maps = _run_maps(map_paths, scen_path, int(connectivity), scenario_count, names, config, seed)
-        meta.update(connectivity=int(connectivity), tolerance=maps[0]["meta"]["tolerance"],
-                    elapsed_s=time.perf_counter() - t0)
-        out_dir.mkdir(parents=True, exist_ok=True)
-        (out_dir / "bench.json").write_text(json.dumps({"meta": meta, "maps": maps}, indent=2), encoding="utf-8")
-        _maps_figure(maps, out_dir / "bench.png")
-        page = Environment(autoescape=True).from_string(_MAPS_PAGE).render(meta=meta, maps=maps)
-    else:
-        size_list = _parse_ints(sizes, "--sizes")
-        counts = [int(x) for x in worlds_text.split(",") if x.strip()] if worlds_text else []
-        if len(counts) == 1:
-            counts *= len(size_list)
-        if len(counts) != len(size_list) or any(c < 1 for c in counts):
-            raise UserError(f"--worlds needs one positive count or one per size ({len(size_list)}), "
-                            f"got {worlds_text!r}")
-        worlds = dict(zip(size_list, counts))
-        planners = [] if astar_only else bench.bench_planners(names, size_list, worlds, config, seed, click.echo)
-        astar = bench.bench_astar(size_list, worlds, seed, progress=click.echo) if (with_astar or astar_only) else []
-        meta.update(sizes=size_list, worlds=worlds, elapsed_s=time.perf_counter() - t0, ompl=asdict(config.ompl))
-        out_dir.mkdir(parents=True, exist_ok=True)
-        result = {"meta": meta, "planners": planners, "astar": astar}
-        (out_dir / "bench.json").write_text(json.dumps(result, indent=2), encoding="utf-8")
-        if planners:
-            _figure(planners, out_dir / "bench.png")
-            click.echo("")
-            click.echo(bench.format_table(planners, _WORLD_COLUMNS))
-            click.echo("")
-        page = Environment(autoescape=True).from_string(_PAGE).render(
-            meta={**meta, "ompl": json.dumps(meta["ompl"], indent=1)}, planners=planners, astar=astar)
-    (out_dir / "bench.html").write_text(page, encoding="utf-8")
-    click.echo(f"results: {out_dir / 'bench.json'}")
-    click.echo(f"page:    {out_dir / 'bench.html'}")
-    if (out_dir / "bench.png").is_file() and (map_paths or not astar_only):
-        click.echo(f"figure:  {out_dir / 'bench.png'}")
+    benchmark(out_dir, planners=planner_names, sizes=sizes, worlds=worlds_text, seed=seed, profile=profile,
+              config=config_path, astar=with_astar, astar_only=astar_only, maps=map_paths, scen=scen_path,
+              connectivity=connectivity, scenarios=scenario_count)

@@ -1,48 +1,17 @@
 """``prism-plan scaling``: the comparison on generated worlds of several sizes, and the scaling page.
 
-For every size it writes a complete configuration (``OUT/inputs/size-<N>.toml``:
-the profile and ``--config`` with ``world.size = N``, the size-scaled step cap
-``navigation.max_steps = 0`` -> N x N, and the study's episode budget) and runs
-``compare`` with it into ``OUT/size-<N>/``, an ordinary run folder: every episode
-in SQLite as it finishes, resumed by the same command, refused if the
-configuration or plug-in code changed.  Then it writes the scaling page
-(:mod:`prism_plan.reporting.scaling`).
+The study itself is :func:`prism_plan.api_scaling.scaling_study`; this parses its options.
 """
 
 from __future__ import annotations
 
-import os
-import sys
-import time
 from pathlib import Path
 
 import click
 
-from prism_plan import capabilities
 from prism_plan.cliutil import profile_option
-from prism_plan.config import load_config, to_toml
-from prism_plan.errors import UserError, user_errors
-from prism_plan.files import atomic_write_text
-from prism_plan.scaling import PLANNERS, SIZES, WORLD_MODELS, size_dir
-
-#: Studies of at least this many pending episodes print an estimated time first (as compare does).
-ESTIMATE_FROM = 2000
-
-
-def parse_sizes(value: str) -> list[int]:
-    """``"10,16,32"`` -> [10, 16, 32]: integers from 3 to 256, each once, in increasing order."""
-    parts = [p.strip() for p in value.split(",") if p.strip()]
-    try:
-        sizes = [int(p) for p in parts]
-    except ValueError:
-        raise UserError(f"--sizes {value!r}: expected comma-separated integers, e.g. 10,16,32,64") from None
-    if not sizes or any(not 3 <= s <= 256 for s in sizes):
-        raise UserError(f"--sizes {value!r}: every size must be an integer from 3 to 256 (cells a side)")
-    return sorted(set(sizes))
-
-
-def _names(value: str, default: tuple[str, ...]) -> list[str]:
-    return list(dict.fromkeys(v.strip() for v in value.split(",") if v.strip())) if value else list(default)
+from prism_plan.errors import user_errors
+from prism_plan.scaling import PLANNERS, SIZES, WORLD_MODELS
 
 
 @click.command("scaling")
@@ -77,60 +46,8 @@ def command(sizes: str, episodes: int, estimates: int, world_models: str, planne
     section: table and figure), OUT/scaling.json and OUT/figures/scaling.png come from
     them.  Ctrl-C keeps every finished episode; the same command resumes.
     """
-    from prism_plan.commands import compare
-    from prism_plan.harness import build_conditions, pending_units
-    from prism_plan.reporting.scaling import write_scaling_report
-    from prism_plan.runs import open_run
+    from prism_plan.api_scaling import scaling_study
 
-    size_list = parse_sizes(sizes)
-    wms, pls = _names(world_models, WORLD_MODELS), _names(planners, PLANNERS)
-    conditions = build_conditions(wms, pls, [])
-    named = {"worldmodel": wms, "planner": pls}
-    configs = {}
-    for size in size_list:  # everything is checked before anything runs
-        overrides = {"world": {"size": size}, "navigation": {"max_steps": 0},
-                     "protocol": {"episodes_per_level": episodes, "estimates": estimates}}
-        if seed is not None:
-            overrides["protocol"]["seed"] = seed
-        configs[size] = config = load_config(profile, config_file, overrides)
-        capabilities.runnable(conditions, config, named, warn=lambda msg: None)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "inputs").mkdir(exist_ok=True)
-    pending = {}
-    for size, config in configs.items():
-        store = open_run(size_dir(out, size), config)
-        try:
-            pending[size] = pending_units(store, conditions, config)
-        finally:
-            store.close()
-    total = sum(len(u.episodes) for units in pending.values() for u in units)
-    click.echo(f"scaling: sizes {', '.join(f'{s}x{s}' for s in size_list)}; {len(conditions)} conditions x "
-               f"{estimates} estimate(s) x {episodes} episodes per level -> {out} ({total} episodes to run)",
-               err=True)
-    if total >= ESTIMATE_FROM:
-        n = workers or os.cpu_count() or 1
-        seconds = sum(compare.estimate_seconds(units, configs[s], n) for s, units in pending.items() if units)
-        click.echo(f"scaling: estimated time {compare._duration(seconds)} (a {compare.PILOT_EPISODES}-episode "
-                   "pilot per condition, level and size); Ctrl-C keeps what is done and the same command resumes",
-                   err=True)
-    import torch
-
-    torch.set_num_threads(1)  # as in every worker: one core per episode stream (the per-step times say so)
-    started = time.time()
-    ctx = click.get_current_context()
-    for i, size in enumerate(size_list, 1):
-        folder = size_dir(out, size)
-        if not pending[size] and (folder / "summary.json").is_file():
-            click.echo(f"scaling: {size}x{size} ({i} of {len(size_list)}) is complete in {folder}", err=True)
-            continue
-        inputs = out / "inputs" / f"{folder.name}.toml"
-        atomic_write_text(inputs, to_toml(configs[size]))
-        click.echo(f"scaling: {size}x{size} ({i} of {len(size_list)}, step cap "
-                   f"{configs[size].navigation.max_steps}) -> {folder}; {time.time() - started:.0f} s so far",
-                   err=True)
-        ctx.invoke(compare.command, world_models=",".join(wms), planners=",".join(pls), policies=None,
-                   no_dqn=True, out=folder, workers=workers, executor=None, ray_address=None, seed=None,
-                   profile=profile, config_file=inputs, rerun_stale=False, engine=None, report=size_reports)
-    path = write_scaling_report(out)
-    click.echo(f"scaling: {time.time() - started:.0f} s; page: {path}", err=True)
-    sys.stdout.flush()
+    scaling_study(out, sizes=sizes, episodes=episodes, estimates=estimates, world_models=world_models,
+                  planners=planners, profile=profile, config=config_file, seed=seed, workers=workers,
+                  size_reports=size_reports)
