@@ -19,6 +19,7 @@ either way.
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 import time
@@ -114,6 +115,7 @@ def compare(out: str | os.PathLike | None, *, profile: str = "paper", world_mode
     from prism_plan import capabilities, registry
     from prism_plan.harness import build_conditions, condition_parts, policy_condition
     from prism_plan.interfaces import hook
+    from prism_plan.runs import SUMMARY_NAME
 
     note = say if progress else (lambda message: None)
     overrides: dict[str, dict[str, Any]] = {}
@@ -161,9 +163,9 @@ def compare(out: str | os.PathLike | None, *, profile: str = "paper", world_mode
             condition_parts(condition, cfg, estimate)
 
     command = _reproduce(world_models, planners, policies, dqn, out, seed, profile, _config_file(config, out), engine)
-    summary = _run(out, cfg, conditions, workers, ray_address, rerun_stale, progress, note,
+    _run(out, cfg, conditions, workers, ray_address, rerun_stale, progress, note,
                    lambda previous, done: {"command": command, "profile": profile, **done})
-    result = Comparison(out, cfg, tuple(conditions), summary)
+    result = Comparison(out, cfg, tuple(conditions), json.loads((out / SUMMARY_NAME).read_text(encoding="utf-8")))
     if progress:
         result.print_table()
     if report:
