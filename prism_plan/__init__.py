@@ -41,14 +41,25 @@ _EXPORTS = {
     "generate_world": "prism_plan.worlds",
 }
 
-__all__ = sorted([*_EXPORTS, "__version__"])
+__all__ = [  # noqa: RUF022  (grouped as _EXPORTS)
+    "Comparison", "compare", "train", "benchmark", "evaluate_world_models", "scaling_study",
+    "MapHypothesis", "Planner", "PluginContext", "Policy", "View", "WorldModel",
+    "InvalidPathError", "Path", "validate_path", "World", "generate_world", "__version__",
+]
 
 if TYPE_CHECKING:
     from prism_plan.api import Comparison, compare, train
     from prism_plan.api_bench import benchmark
     from prism_plan.api_eval import evaluate_world_models
     from prism_plan.api_scaling import scaling_study
-    from prism_plan.interfaces import MapHypothesis, Planner, PluginContext, Policy, View, WorldModel
+    from prism_plan.interfaces import (
+        MapHypothesis,
+        Planner,
+        PluginContext,
+        Policy,
+        View,
+        WorldModel,
+    )
     from prism_plan.paths import InvalidPathError, Path, validate_path
     from prism_plan.worlds import World, generate_world
 

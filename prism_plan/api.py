@@ -188,12 +188,24 @@ def _run(out: Path, cfg: Any, conditions: Sequence[Any], workers: int, ray_addre
     """Open the folder, refuse stale or edited inputs, run what is pending, write summary and run.json."""
     from tqdm import tqdm
 
-    from prism_plan.comparison import PILOT_EPISODES, PILOT_FROM, duration, estimate_seconds, levels_text
+    from prism_plan.comparison import (
+        PILOT_EPISODES,
+        PILOT_FROM,
+        duration,
+        estimate_seconds,
+        levels_text,
+    )
     from prism_plan.errors import Interrupted, UserError
     from prism_plan.executors import execute
     from prism_plan.harness import check_provenance, discard_stale, pending_units
     from prism_plan.maps import source as world_source
-    from prism_plan.runs import covered_seconds, environment_info, open_run, update_run_info, write_summary
+    from prism_plan.runs import (
+        covered_seconds,
+        environment_info,
+        open_run,
+        update_run_info,
+        write_summary,
+    )
 
     store = open_run(out, cfg)
     started = time.time()

@@ -22,7 +22,8 @@ from prism_plan.store import EPISODE_COLUMNS, EpisodeRecord
 
 #: Columns that measure time, not what happened: they differ from run to run.
 TIMING = {"plan_time_s", "model_time_s", "wall_time_s"}
-SETTINGS = dict(profile="smoke", world_models=["memory", "centre-prior"], planners=["astar"], dqn=False, workers=1)
+SETTINGS = {"profile": "smoke", "world_models": ["memory", "centre-prior"], "planners": ["astar"], "dqn": False,
+            "workers": 1}
 
 
 def _rows(folder):
@@ -65,8 +66,10 @@ def test_the_comparison_object_reads_back_the_folder(library_run):
     assert all(isinstance(e, EpisodeRecord) for e in episodes) and len(episodes) == 80
     some = list(library_run.episodes("memory+astar"))
     assert {e.condition for e in some} == {"memory+astar"} and len(some) == 40
-    rate = sum(e.success for e in some) / len(some)
-    assert rate == pytest.approx(library_run.summary["conditions"]["memory+astar"]["overall"]["success_rate"]["mean"])
+    overall = library_run.summary["conditions"]["memory+astar"]["overall"]
+    assert 100 * sum(e.success for e in some) / len(some) == pytest.approx(overall["success_rate"]["mean"])
+    # equal episodes per estimate: the mean of the estimates' means is the mean of all episodes
+    assert sum(e.steps_all for e in some) / len(some) == pytest.approx(overall["steps_all"]["mean"])
     info = json.loads((library_run.out / "run.json").read_text())
     assert info["command"].startswith("prism-plan compare --world-models memory,centre-prior --planners astar")
     assert info["sessions"] == 1 and info["executor"] == "processes"

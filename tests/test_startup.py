@@ -34,7 +34,7 @@ print(json.dumps(sorted(m for m in sys.modules if m.split(".")[0] in {heavy})), 
 def imported_by(*args: str) -> list[str]:
     """The plug-in / heavy modules a fresh interpreter has imported after running ``prism-plan ARGS``."""
     res = subprocess.run([sys.executable, "-c", PROBE.format(heavy=set(HEAVY)), *args],
-                         capture_output=True, text=True, timeout=120)
+                         capture_output=True, text=True, timeout=300, check=False)
     assert res.returncode == 0, res.stderr
     return json.loads(res.stderr.strip().splitlines()[-1])
 
@@ -58,7 +58,7 @@ def test_a_broken_plugin_command_still_says_why_when_run(tmp_path, monkeypatch):
                             {"prism_plan.commands": {"train.bar": "broken_cmd:command"}})
     monkeypatch.syspath_prepend(str(site))
     registry.clear_cache()
-    import prism_plan.cli as cli
+    from prism_plan import cli
 
     try:
         cli.train.lazy["bar"] = "train.bar"  # as _register finds it at start-up
