@@ -135,7 +135,7 @@ def test_relative_paths_are_read_from_the_config_files_folder(tmp_path):
 
 @pytest.mark.parametrize(("body", "message"), [
     ('[world]\nsource = "movingai"\n', "needs world.scenarios"),
-    ('[world]\nsource = "elsewhere"\n', "accepted: generated, movingai"),
+    ('[world]\nsource = "elsewhere"\n', "is not a registered world source; known: caves, generated, maze, movingai"),
     ("[world]\nconnectivity = 6\n", "accepted: 4, 8"),
     ("[world]\nscenario_cap_factor = 0.5\n", "out of range"),
 ], ids=["no-scenarios", "unknown-source", "connectivity-6", "cap-factor"])

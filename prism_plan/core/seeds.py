@@ -14,6 +14,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from prism_plan.errors import UserError
+
 #: Stream tags.  Distinct tags give statistically independent streams.
 WORLD = "world"
 AGENT = "agent"
@@ -48,3 +50,26 @@ def agent_seed(base: int, condition: str, estimate: int, randomness: float, epis
 
 def rng(seed: int) -> np.random.Generator:
     return np.random.default_rng(seed)
+
+
+def parse_seeds(text: str, option: str = "--seeds") -> list[int]:
+    """``"1-5"``, ``"1,3,5"`` or ``"1-3,7"`` -> the listed checkpoint numbers (distinct, >= 1), in order."""
+    seeds: list[int] = []
+    for part in str(text).split(","):
+        part = part.strip()
+        try:
+            if "-" in part:
+                lo, hi = (int(x) for x in part.split("-", 1))
+                if lo > hi:
+                    raise ValueError
+                seeds.extend(range(lo, hi + 1))
+            elif part:
+                seeds.append(int(part))
+        except ValueError:
+            raise UserError(f"{option} {text!r}: expected positive integers, ranges and lists such as "
+                            "'1-5' or '1,3,5'") from None
+    if not seeds or min(seeds) < 1:
+        raise UserError(f"{option} {text!r}: expected positive integers such as '1-5' or '1,3,5'")
+    if len(set(seeds)) != len(seeds):
+        raise UserError(f"{option} {text!r}: a seed is listed twice; list each once")
+    return seeds

@@ -285,6 +285,7 @@ def pending_units(store: ResultsStore, conditions: Sequence[Condition], config: 
 def execute(units: Sequence[WorkUnit], config: Config, workers: int,
             on_rows: Callable[[WorkUnit, list[dict[str, Any]]], None], *,
             executor: str | None = None, ray_address: str | None = None) -> None:
-    """Run ``units`` under ``config`` on ``executor`` (see :func:`prism_plan.runs.executors.execute`)."""
+    """Run ``units`` under ``config`` on ``executor`` (None: ``[harness] executor``; see
+    :func:`prism_plan.runs.executors.execute`)."""
     executors.execute(functools.partial(run_unit, config=config), units, workers, on_rows,
-                      executor=executor, ray_address=ray_address)
+                      executor=executor or config.harness.executor, ray_address=ray_address)
