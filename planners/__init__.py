@@ -7,3 +7,9 @@
 - ``dqn-*``: the paper's learned DQN policies (:mod:`planners.dqn`), with their own
   configuration section and ``prism-plan train dqn``.
 """
+
+from prism_plan import caches as _caches
+
+# numba's cache under the user cache directory, set before any kernel module imports numba
+# (a read-only install caches too; see prism_plan.caches).
+_caches.configure()

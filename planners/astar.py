@@ -260,6 +260,20 @@ def warm_up() -> None:
             AStarPlanner(connectivity).plan(tiles, (0, 0), (20, 20), TraversalCosts(slippery=2.5))
 
 
+def needs_kernels(config: Any) -> bool:
+    """Whether a run's maps may take the compiled kernels: 8-connected, larger than 400 cells, or
+    not the paper's generator (map files and other sources have their own sizes)."""
+    world = getattr(config, "world", None)
+    return (getattr(world, "connectivity", 4) != 4 or getattr(world, "size", 10) ** 2 > 400
+            or getattr(world, "source", "generated") != "generated")
+
+
+def warm_for(config: Any) -> None:
+    """:func:`warm_up` when the run's maps need the kernels (the paper's 10x10 runs never load numba)."""
+    if needs_kernels(config):
+        warm_up()
+
+
 @lru_cache(maxsize=256)
 def _packed_bits(costs: TraversalCosts, h: int, w: int) -> tuple[int, int] | None:
     """(vbits, hbits) of :func:`planners.gridpacked.astar_packed`'s key, or None when it cannot be used.
@@ -363,11 +377,9 @@ class AStarPlanner:
     @classmethod
     def from_context(cls, context: Any) -> AStarPlanner:
         """Built for a run: ``world.connectivity`` when the configuration has one; kernels warmed when
-        the run's maps need them (8-connected or more than 400 cells), before any timed call."""
-        world = getattr(context.config, "world", None)
-        planner = cls(getattr(world, "connectivity", 4))
-        if planner.connectivity != 4 or getattr(world, "size", 10) ** 2 > 400:
-            planner.warm_up()
+        the run's maps may need them (:func:`needs_kernels`), before any timed call."""
+        planner = cls(getattr(getattr(context.config, "world", None), "connectivity", 4))
+        warm_for(context.config)
         return planner
 
     def warm_up(self) -> None:

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from prism_plan import dynamics, lockstep, outcomes
+from prism_plan import budget, dynamics, lockstep, outcomes
 from prism_plan.changes import ChangeTracker
 from prism_plan.exploration import Explorer
 from prism_plan.interfaces import MapHypothesis, View, hook
@@ -335,21 +335,22 @@ class Episode:
         if self.uses_belief:
             kwargs["belief"] = overlay_belief(self.hypothesis, tiles, self._evidence)
         reason = None
-        t0 = time.perf_counter()
+        t0, cpu0 = time.perf_counter(), budget.thread_cpu()
         if self.changes is not None:  # timed with the call: the hint is planning work
             kwargs["changed"] = self.changes.take()
+        limit = self.nav.planner_time_limit_s  # CPU seconds; the wall-clock alarm only guards hangs
         try:
-            with time_limit(self.nav.planner_time_limit_s):
+            with time_limit(budget.hang_limit_s(limit)):
                 answer = self.decision.plan(frozen, pos, goal, self.costs, **kwargs)
         except TimeLimitExceeded:
             answer, reason = None, outcomes.Key.OVER_BUDGET
         except Exception as exc:  # a broken plug-in must not end the run
             answer, reason = None, f"{outcomes.Key.EXCEPTION}:{type(exc).__name__}"
-        elapsed = time.perf_counter() - t0
+        elapsed, cpu = time.perf_counter() - t0, budget.thread_cpu() - cpu0
         if reason is not None and self.changes is not None:
             self.changes.forget()  # its state may be half-updated: the next hint is None
         result.plan_time_s += elapsed
-        if reason is None and elapsed > self.nav.planner_time_limit_s:
+        if reason is None and budget.over(cpu, limit):
             reason = outcomes.Key.OVER_BUDGET
         if reason is None and answer is None:
             reason = outcomes.Key.NO_PATH

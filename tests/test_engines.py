@@ -179,7 +179,7 @@ class SleepyPlanner:
 
 
 def test_a_planner_that_never_returns_is_stopped_and_recorded(worlds):
-    nav = NavigationConfig(planner_time_limit_s=0.05, max_steps=6)
+    nav = NavigationConfig(planner_time_limit_s=0.02, max_steps=6)  # a sleep is caught by the hang guard (20x)
     t0 = time.perf_counter()
     world = next(w for w in worlds if abs(w.start[0] - w.goal[0]) + abs(w.start[1] - w.goal[1]) <= 2)
     result = run_episode(world, CentrePriorWorldModel(), SleepyPlanner(), 1, navigation=nav)

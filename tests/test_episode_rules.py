@@ -224,6 +224,8 @@ class _Clock:
     def perf_counter(self) -> float:
         return self.now
 
+    thread_time = perf_counter  # the planner budget's clock (prism_plan.budget): CPU seconds of the thread
+
 
 class _SlowPlanner:
     def __init__(self, clock: _Clock, seconds: float) -> None:
@@ -238,6 +240,7 @@ class _SlowPlanner:
 def test_the_default_planner_budget_is_two_seconds(monkeypatch, worlds, seconds, over):
     clock = _Clock()
     monkeypatch.setattr(navigation, "time", clock)
+    monkeypatch.setattr(budget, "time", clock)
     r = run_episode(worlds[2], CentrePriorWorldModel(), _SlowPlanner(clock, seconds), seed=0)
     assert r.planner_calls > 0
     assert r.plan_time_s == pytest.approx(seconds * r.planner_calls)

@@ -33,7 +33,7 @@ from math import inf
 
 import numpy as np
 
-from planners.astar import AStarPlanner, search
+from planners.astar import AStarPlanner, search, warm_for
 from planners.belief.beliefs import (
     belief_probs,
     certain_walls,
@@ -108,7 +108,8 @@ class AStarRiskPlanner:
 
     @classmethod
     def from_context(cls, ctx: PluginContext) -> AStarRiskPlanner:
-        """Built with the run's ``[belief]`` section."""
+        """Built with the run's ``[belief]`` section; its inner A*'s kernels warmed when the maps need them."""
+        warm_for(ctx.config)
         return cls(belief_config(ctx))
 
     def plan(self, tiles: np.ndarray, start: Cell, goal: Cell | None,

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from planners.astar import AStarPlanner
+from planners.astar import AStarPlanner, warm_for
 from planners.belief.beliefs import (
     belief_probs,
     check_belief,
@@ -65,7 +65,8 @@ class GoalCommitPlanner:
 
     @classmethod
     def from_context(cls, ctx: PluginContext) -> GoalCommitPlanner:
-        """Built with the run's ``[belief]`` section."""
+        """Built with the run's ``[belief]`` section; its inner A*'s kernels warmed when the maps need them."""
+        warm_for(ctx.config)
         return cls(belief_config(ctx))
 
     def for_episode(self, seed: int) -> GoalCommitPlanner:

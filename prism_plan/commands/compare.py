@@ -11,7 +11,7 @@ from pathlib import Path
 import click
 from tqdm import tqdm
 
-from prism_plan import capabilities, outcomes, registry
+from prism_plan import budget, capabilities, outcomes, registry
 from prism_plan.cliutil import profile_option
 from prism_plan.config import load_config
 from prism_plan.errors import Interrupted, UserError, user_errors
@@ -141,6 +141,10 @@ def command(world_models: str | None, planners: str | None, policies: str | None
             if prepare is not None:
                 prepare(config, config.protocol.estimates, lambda msg: click.echo(msg, err=True))
 
+    # Planner kernels compile (a first run) or load here, once, with a progress line, before any budget.
+    from prism_plan.prewarm import warm_planners
+
+    warm_planners([c.decision for c in conditions if c.kind == "planner"], config)
     # Build every plug-in once here, so a missing checkpoint or broken plug-in
     # is reported before any work starts.
     for condition in conditions:
@@ -223,6 +227,7 @@ def command(world_models: str | None, planners: str | None, policies: str | None
     finally:
         store.close()
     _print_table(summary)
+    click.echo(budget.summary_line(summary["conditions"], config.navigation.planner_time_limit_s))
     if report:
         from prism_plan.reporting import write_report
 
