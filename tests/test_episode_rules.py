@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from planners.astar import AStarPlanner
-from prism_plan import navigation
+from prism_plan import budget, navigation
 from prism_plan.interfaces import MapHypothesis
 from prism_plan.navigation import bfs_distance, run_episode
 from prism_plan.sensing import SensorConfig

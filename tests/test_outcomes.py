@@ -41,7 +41,9 @@ class SlowOnce(AStarPlanner):
     def plan(self, tiles, start, goal, costs):
         if getattr(self, "first", True):
             self.first = False
-            time.sleep(0.06)
+            t = time.thread_time()
+            while time.thread_time() - t < 0.06:  # CPU seconds: the budget's clock
+                pass
         return super().plan(tiles, start, goal, costs)
 """
 PLANNERS = {"raises": "Raises", "teleports": "Teleports", "gives-up": "Gives", "slow-once": "SlowOnce"}
@@ -105,6 +107,10 @@ def test_the_terminal_summary_shows_failure_rates_and_warns(bad_run):
     warned = set(re.findall(r"^warning: (\S+) mostly fell back to exploration", stderr, re.M))
     assert warned == {c for c, (_, mostly) in EXPECTED.items() if mostly}
     assert "exception (RuntimeError)" in stderr
+    budget_line = next(line for line in stdout.splitlines() if line.startswith("planner budget:"))
+    over = re.fullmatch(r"planner budget: 0\.05 CPU s per call; (\d+) of [\d,]+ calls over it: memory\+slow-once (\d+)",
+                        budget_line)
+    assert over and over[1] == over[2] and int(over[1]) > 0, budget_line
 
 
 def test_table_3_and_the_diagnostics_flag_the_same_conditions(bad_run):
