@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 MOTION_CHECKS = ("grid", "discrete")
+TERMINATIONS = ("iterations", "time")
 
 
 @dataclass(frozen=True)
@@ -15,6 +16,14 @@ class OMPLConfig:
     #: The quick profile halves the optimizing planners' rounds (costs stay within a few % of A* on 10x10).
     PROFILES: ClassVar[dict[str, dict[str, Any]]] = {"quick": {"optimizing_time_s": 0.001}}
 
+    termination: str = "iterations"
+    """How a query stops: "iterations" (counts of planner work, deterministic: rows never depend on the machine's load or a resume; the time limits below are converted to counts at each planner's measured rate, see planners/ompl/termination.py) or "time" (the wall-clock limits themselves, as before) (not the paper's: it uses only A*)."""
+    feasibility_iterations: int = 0
+    """termination = "iterations": the cap for feasibility planners (and in all for the optimizing ones' rounds), in termination checks; 0 = feasibility_time_s at the planner's measured rate (not the paper's: it uses only A*)."""
+    optimizing_iterations: int = 0
+    """termination = "iterations": one round of an optimizing planner, in termination checks (PRM*: milestones); 0 = optimizing_time_s at the planner's measured rate (not the paper's: it uses only A*)."""
+    fmt_attempts: int = 5
+    """termination = "iterations": FMT* runs at most this many times, each with twice the samples (the time limits allowed 5) (not the paper's: it uses only A*)."""
     feasibility_time_s: float = 1.0
     """Time limit for feasibility planners, which stop at their first exact solution (not the paper's)."""
     optimizing_time_s: float = 0.002
@@ -43,12 +52,17 @@ class OMPLConfig:
     """Let OMPL print to the console (not the paper's: it uses only A*)."""
 
     def __post_init__(self) -> None:
+        if self.termination not in TERMINATIONS:
+            raise ValueError(f"ompl.termination = {self.termination!r}; accepted: {', '.join(TERMINATIONS)}")
+        for name in ("feasibility_iterations", "optimizing_iterations"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"ompl.{name} must be >= 0 (0: from the time limit), got {getattr(self, name)!r}")
         if self.motion_check not in MOTION_CHECKS:
             raise ValueError(f"ompl.motion_check = {self.motion_check!r}; accepted: {', '.join(MOTION_CHECKS)}")
         for name in ("feasibility_time_s", "optimizing_time_s", "motion_resolution", "fmt_radius_multiplier",
                      "fmt_retry_s"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"ompl.{name} must be > 0, got {getattr(self, name)!r}")
-        for name in ("fmt_samples", "bitstar_samples_per_batch", "prm_max_nearest_neighbors"):
+        for name in ("fmt_samples", "bitstar_samples_per_batch", "prm_max_nearest_neighbors", "fmt_attempts"):
             if getattr(self, name) < 1:
                 raise ValueError(f"ompl.{name} must be >= 1, got {getattr(self, name)!r}")

@@ -57,6 +57,7 @@ import ompl.base as ob
 import ompl.geometric as og
 import ompl.util as ou
 
+from planners.ompl import termination
 from planners.ompl.grid import rasterise, reachable, repair
 from planners.ompl.space import (
     GridCostObjective,
@@ -89,6 +90,9 @@ class OMPLPlanner:
     #: False for FMT*, which is not anytime: it runs once to completion over a fixed
     #: sample set (its budget is ``fmt_samples``), capped by ``feasibility_time_s``.
     anytime: ClassVar[bool] = True
+    #: termination = "iterations": termination checks per CPU millisecond that this planner made under
+    #: the time limits (measured on 10x10, planners/ompl/README.md); the limits become counts at this rate.
+    checks_per_ms: ClassVar[float] = 10.0
 
     def __init__(self, config: OMPLConfig | None = None) -> None:
         self.config = config or OMPLConfig()
@@ -204,13 +208,18 @@ class OMPLPlanner:
         g[0], g[1] = gx, gy
         self._setup.setStartAndGoalStates(s, g)
         self.stats["ompl_calls"] += 1
-        status = self._solve()
-        if not self._setup.haveExactSolutionPath():
-            return None
-        if self.optimizing and self.threaded:
-            points = self._cheapest_roadmap_path()
+        if self.threaded and self.config.termination == "iterations":
+            status, points = "counted", self._counted_roadmap_path()
+            if points is None:
+                return None
         else:
-            points = [(st[0], st[1]) for st in self._setup.getSolutionPath().getStates()]
+            status = self._solve()
+            if not self._setup.haveExactSolutionPath():
+                return None
+            if self.optimizing and self.threaded:
+                points = self._cheapest_roadmap_path()
+            else:
+                points = [(st[0], st[1]) for st in self._setup.getSolutionPath().getStates()]
         raw = rasterise(points, self._grid.free, w, h)
         fixed = repair(raw, cost, w, h)
         if fixed is None or fixed[0][0] != start or fixed[0][-1] != goal:
@@ -275,7 +284,69 @@ class OMPLPlanner:
         # roadmap is directed; fall back to the planner's own path.
         return [(st[0], st[1]) for st in self._setup.getSolutionPath().getStates()]
 
+    def _counts(self) -> tuple[int, int]:
+        """termination = "iterations": (the cap, one optimizing round), in this planner's counted units."""
+        cfg, rate = self.config, self.checks_per_ms
+        cap = cfg.feasibility_iterations or max(1, round(rate * cfg.feasibility_time_s * 1000))
+        per_round = cfg.optimizing_iterations or max(1, round(rate * cfg.optimizing_time_s * 1000))
+        return cap, min(per_round, cap)
+
+    def _counted_roadmap_path(self) -> list[tuple[float, float]] | None:
+        """PRM / PRM* on counts (:func:`planners.ompl.termination.grow_roadmap`): the roadmap grows in
+        batches (PRM: the milestones of its solution thread's 1 ms check period; PRM*: one round) until
+        start and goal connect; PRM answers the shortest roadmap path, PRM* the cheapest in grid cost."""
+        cap, per_round = self._counts()
+        batch = per_round if self.optimizing else max(1, round(self.checks_per_ms))
+        grid, si = self._grid, self._si
+        gx, gy = grid.goal
+        if self.optimizing:
+            low = grid.min_cost
+
+            def weight(ux, uy, vx, vy):
+                return segment_cost(grid, ux, uy, vx, vy)
+
+            def heuristic(x, y):
+                return (abs(x - gx) + abs(y - gy)) * low
+        else:
+            weight = termination.length
+
+            def heuristic(x, y):
+                return ((x - gx) ** 2 + (y - gy) ** 2) ** 0.5
+
+        def path():
+            data = ob.PlannerData(si)
+            self._planner.getPlannerData(data)
+            return termination.roadmap_path(data, weight, heuristic)
+
+        return termination.grow_roadmap(self._setup, self._planner, batch, cap, path)
+
     def _solve(self):
+        if self.config.termination == "iterations":
+            return self._solve_counted()
+        return self._solve_timed()
+
+    def _solve_counted(self):
+        """The solve on counts (:mod:`planners.ompl.termination`): deterministic, load-independent."""
+        cap, per_round = self._counts()
+        ss = self._setup
+        if self.optimizing and not self.anytime:  # FMT*: fresh runs with twice the samples
+            try:
+                while True:
+                    status = ss.solve(termination.Countdown(cap).condition())
+                    if ss.haveExactSolutionPath() or self._attempt + 1 >= self.config.fmt_attempts:
+                        return status
+                    self._attempt += 1
+                    self._new_planner()
+                    ss.clear()
+            finally:
+                if self._attempt:
+                    self._attempt = 0
+                    self._needs_new_planner = True
+        if not self.optimizing:
+            return termination.feasible(ss, cap)
+        return termination.optimizing(ss, per_round, cap)
+
+    def _solve_timed(self):
         """Feasibility: until the first exact solution, at most ``feasibility_time_s``.
 
         FMT*: one run over ``fmt_samples`` samples; after ``fmt_retry_s`` without a
