@@ -43,13 +43,13 @@ def thread_cpu() -> float:
 
 
 def limited(limit_s: float) -> bool:
-    """Whether ``limit_s`` is a budget at all (0, negative or infinite: none)."""
-    return limit_s > 0 and math.isfinite(limit_s)
+    """Whether ``limit_s`` is a budget at all (``inf``: none; 0 fails every call, as before)."""
+    return math.isfinite(limit_s)
 
 
 def hang_limit_s(limit_s: float) -> float:
-    """The wall-clock seconds after which a call is interrupted (0: never)."""
-    return limit_s * HANG_FACTOR if limited(limit_s) else 0.0
+    """The wall-clock seconds after which a call is interrupted (0: never, as for a limit of 0 or inf)."""
+    return limit_s * HANG_FACTOR if limited(limit_s) and limit_s > 0 else 0.0
 
 
 def over(cpu_s: float, limit_s: float) -> bool:
@@ -65,7 +65,7 @@ def summary_line(conditions: dict, limit_s: float) -> str:
     from prism_plan import outcomes
 
     if not limited(limit_s):
-        return "planner budget: none (navigation.planner_time_limit_s = 0)"
+        return "planner budget: none (navigation.planner_time_limit_s = inf)"
     total, hit = 0, []
     for cond, s in conditions.items():
         d = s.get("diagnostics") or {}

@@ -27,7 +27,7 @@ class NavigationConfig:
     backtrack_resamples: int = 3
     """Fresh world-model draws tried when the agent revisits a cell (paper: up to 3; 0 turns it off)."""
     planner_time_limit_s: float = 2.0
-    """CPU seconds (of the calling thread) a planner call may use; a call over it is recorded as a planner failure (over-time-budget) and the agent explores; a call still running after 20 x this on the wall clock is interrupted; 0 = no budget (not the paper's, which has none; see prism_plan/budget.py)."""
+    """CPU seconds (of the calling thread) a planner call may use; a call over it is recorded as a planner failure (over-time-budget) and the agent explores; a call still running after 20 x this on the wall clock is interrupted; inf = no budget (not the paper's, which has none; see prism_plan/budget.py)."""
     record_maps: bool = False
     """Keep the last overlaid hypothesis in the episode record (for report pictures)."""
 

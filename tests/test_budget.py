@@ -100,5 +100,5 @@ def test_the_summary_line_counts_the_calls_over_budget():
     line = budget.summary_line(conditions, 2.0)
     assert line == "planner budget: 2 CPU s per call; 7 of 50 calls over it: memory+slow 7"
     assert "0 of 40 calls" in budget.summary_line({"a": conditions["memory+astar"]}, 0.5)
-    assert "none" in budget.summary_line(conditions, 0.0)
+    assert "none" in budget.summary_line(conditions, float("inf"))
     assert outcomes.outcome("over-time-budget") == outcomes.OVER_BUDGET
