@@ -49,9 +49,10 @@ def _files(root: Path) -> set[str]:
 @pytest.mark.skipif(shutil.which("unshare") is None or os.geteuid() != 0, reason="needs root and unshare -m")
 def test_a_read_only_install_runs_and_caches_outside_site_packages(tmp_path):
     wheels, venv, cache = tmp_path / "wheels", tmp_path / "venv", tmp_path / "cache"
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation",
+    base = str(Path(sys.base_prefix) / "bin" / "python3")  # a venv's own old setuptools may lack bdist_wheel
+    subprocess.run([base, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation",
                     "-w", str(wheels), str(ROOT)], check=True)
-    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True)
+    subprocess.run([base, "-m", "venv", "--system-site-packages", str(venv)], check=True)
     py = venv / "bin" / "python"
     subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", *map(str, wheels.glob("*.whl"))],
                    check=True)
