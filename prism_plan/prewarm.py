@@ -2,9 +2,10 @@
 
 A planner plug-in warms what it needs in ``from_context`` (A* and D* Lite compile
 or load their numba kernels there, see :func:`planners.astar.warm_for`), which
-every worker runs before its first timed call.  On a fresh clone that is a
-cold compilation (about 20 s for A* and D* Lite together on an idle core), and
-with a pool of workers each would compile the same kernels at once.
+every worker runs before its first timed call.  On a fresh clone that is a cold
+compilation (about 21 CPU-seconds for A* and D* Lite together: 21 s of wall time on
+a 2-core machine at load 1.5, 73 s at load 20-30), and with a pool of workers each
+would compile the same kernels at once.
 :func:`warm_planners` builds each planner of the run once in the calling process
 first: it compiles into numba's cache (:mod:`prism_plan.caches`) and the workers
 then only load it.  When that takes more than :data:`NOTICE_AFTER_S`, a progress
@@ -19,8 +20,8 @@ import time
 from collections.abc import Iterable
 from typing import Any, TextIO
 
-#: Seconds of warming after which the progress line appears.
-NOTICE_AFTER_S = 1.0
+#: Seconds of warming after which the progress line appears (a warm cache loads in about 0.6 CPU s).
+NOTICE_AFTER_S = 3.0
 
 
 def warm_planners(names: Iterable[str], config: Any, *, stream: TextIO | None = None) -> float:
@@ -39,8 +40,8 @@ def warm_planners(names: Iterable[str], config: Any, *, stream: TextIO | None = 
 
     def notice() -> None:
         noticed.set()
-        out.write(f"compiling planner kernels for {', '.join(names)} (first run only; cached in "
-                  f"{caches.numba_cache_dir()}) ...\n")
+        out.write(f"compiling planner kernels for {', '.join(names)} (a first run only: about 20 CPU-seconds; "
+                  f"later runs load them from {caches.numba_cache_dir()}) ...\n")
         out.flush()
 
     timer = threading.Timer(NOTICE_AFTER_S, notice)
@@ -57,6 +58,6 @@ def warm_planners(names: Iterable[str], config: Any, *, stream: TextIO | None = 
         timer.cancel()
     spent = time.perf_counter() - t0
     if noticed.is_set():
-        out.write(f"compiled planner kernels in {spent:.1f} s\n")
+        out.write(f"planner kernels ready in {spent:.1f} s\n")
         out.flush()
     return spent

@@ -60,8 +60,8 @@ def test_a_slow_warm_up_prints_a_progress_line(monkeypatch):
     spent = prewarm.warm_planners(["astar", "astar", "dstar-lite"], None, stream=stream)
     assert built == ["astar", "dstar-lite"] and spent >= 0.4
     lines = stream.getvalue().splitlines()
-    assert lines[0].startswith("compiling planner kernels for astar, dstar-lite (first run only; cached in ")
-    assert lines[1].startswith("compiled planner kernels in ")
+    assert lines[0].startswith("compiling planner kernels for astar, dstar-lite (a first run only")
+    assert lines[1].startswith("planner kernels ready in ")
 
 
 def test_a_fast_warm_up_prints_nothing(monkeypatch):
