@@ -52,7 +52,7 @@ def warm_planners(names: Iterable[str], config: Any, *, stream: TextIO | None = 
         for name in names:
             try:
                 build("planner", name, config, 0)  # kept in the harness's cache: the run reuses it
-            except Exception:  # noqa: BLE001 - a broken plug-in is reported by the run that uses it
+            except Exception:  # noqa: BLE001, S112 - a broken plug-in is reported by the run that uses it
                 continue
     finally:
         timer.cancel()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 
 from cpu_load import cpu_burners
+
 from planners.astar import AStarPlanner
 from prism_plan import budget, outcomes
 from prism_plan.navigation import run_episode

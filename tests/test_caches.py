@@ -51,7 +51,7 @@ def test_kernels_compile_into_the_cache_dir_not_the_source_tree(tmp_path):
 
 
 def test_a_slow_warm_up_prints_a_progress_line(monkeypatch):
-    import prism_plan.harness as harness
+    from prism_plan import harness
 
     built = []
     monkeypatch.setattr(prewarm, "NOTICE_AFTER_S", 0.05)
@@ -65,7 +65,7 @@ def test_a_slow_warm_up_prints_a_progress_line(monkeypatch):
 
 
 def test_a_fast_warm_up_prints_nothing(monkeypatch):
-    import prism_plan.harness as harness
+    from prism_plan import harness
 
     monkeypatch.setattr(harness, "build", lambda *a: None)
     stream = io.StringIO()

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from cpu_load import cpu_burners
+
 from planners.ompl import PRM, RRTstar
 from planners.ompl.termination import Countdown
 from planners.ompl_config import OMPLConfig
