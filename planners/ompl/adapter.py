@@ -48,7 +48,6 @@ from __future__ import annotations
 
 import atexit
 import time
-from heapq import heappop, heappush
 from math import inf
 from typing import ClassVar
 
@@ -236,53 +235,24 @@ class OMPLPlanner:
         """A* over the planner's roadmap, edges weighted by the grid-cost objective.
 
         The heuristic is the objective's admissible one (L1 distance x the cheapest
-        cell cost); vertex coordinates are read from OMPL only when reached.
+        cell cost); see :func:`planners.ompl.termination.roadmap_path`.
         """
-        data = ob.PlannerData(self._si)
-        self._planner.getPlannerData(data)
+        found = self._roadmap_path(optimizing=True)
+        # The solve reported an exact solution, so a miss is unreachable unless OMPL's
+        # roadmap is directed; fall back to the planner's own path.
+        return found or [(st[0], st[1]) for st in self._setup.getSolutionPath().getStates()]
+
+    def _roadmap_path(self, optimizing: bool) -> list[tuple[float, float]] | None:
+        """The roadmap's cheapest start-goal path in grid cost (PRM*) or length (PRM); None if disconnected."""
         grid = self._grid
         gx, gy = grid.goal
-        low = grid.min_cost
-        xy: dict[int, tuple[float, float]] = {}
-
-        def coords(i: int) -> tuple[float, float]:
-            p = xy.get(i)
-            if p is None:
-                st = data.getVertex(i).getState()
-                p = xy[i] = (st[0], st[1])
-            return p
-
-        start = data.getStartIndex(0)
-        goals = {data.getGoalIndex(i) for i in range(data.numGoalVertices())}
-        dist = {start: 0.0}
-        parent = {start: -1}
-        frontier = [(0.0, start)]
-        done = set()
-        while frontier:
-            _, u = heappop(frontier)
-            if u in done:
-                continue
-            if u in goals:
-                out = []
-                while u != -1:
-                    out.append(coords(u))
-                    u = parent[u]
-                return out[::-1]
-            done.add(u)
-            d = dist[u]
-            ux, uy = coords(u)
-            for v in data.getEdges(u):
-                if v in done:
-                    continue
-                vx, vy = coords(v)
-                nd = d + segment_cost(grid, ux, uy, vx, vy)
-                if nd < dist.get(v, inf):
-                    dist[v] = nd
-                    parent[v] = u
-                    heappush(frontier, (nd + (abs(vx - gx) + abs(vy - gy)) * low, v))
-        # The solve reported an exact solution, so this is unreachable unless OMPL's
-        # roadmap is directed; fall back to the planner's own path.
-        return [(st[0], st[1]) for st in self._setup.getSolutionPath().getStates()]
+        data = ob.PlannerData(self._si)
+        self._planner.getPlannerData(data)
+        if optimizing:
+            low = grid.min_cost
+            return termination.roadmap_path(data, lambda ux, uy, vx, vy: segment_cost(grid, ux, uy, vx, vy),
+                                            lambda x, y: (abs(x - gx) + abs(y - gy)) * low)
+        return termination.roadmap_path(data, termination.length, lambda x, y: ((x - gx) ** 2 + (y - gy) ** 2) ** 0.5)
 
     def _counts(self) -> tuple[int, int]:
         """termination = "iterations": (the cap, one optimizing round), in this planner's counted units."""
@@ -297,28 +267,8 @@ class OMPLPlanner:
         start and goal connect; PRM answers the shortest roadmap path, PRM* the cheapest in grid cost."""
         cap, per_round = self._counts()
         batch = per_round if self.optimizing else max(1, round(self.checks_per_ms))
-        grid, si = self._grid, self._si
-        gx, gy = grid.goal
-        if self.optimizing:
-            low = grid.min_cost
-
-            def weight(ux, uy, vx, vy):
-                return segment_cost(grid, ux, uy, vx, vy)
-
-            def heuristic(x, y):
-                return (abs(x - gx) + abs(y - gy)) * low
-        else:
-            weight = termination.length
-
-            def heuristic(x, y):
-                return ((x - gx) ** 2 + (y - gy) ** 2) ** 0.5
-
-        def path():
-            data = ob.PlannerData(si)
-            self._planner.getPlannerData(data)
-            return termination.roadmap_path(data, weight, heuristic)
-
-        return termination.grow_roadmap(self._setup, self._planner, batch, cap, path)
+        return termination.grow_roadmap(self._setup, self._planner, batch, cap,
+                                        lambda: self._roadmap_path(self.optimizing))
 
     def _solve(self):
         if self.config.termination == "iterations":
