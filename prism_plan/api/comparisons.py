@@ -157,6 +157,10 @@ def compare(out: str | os.PathLike | None, *, profile: str = "paper", world_mode
             prepare = hook(registry.load("policy", condition.decision), "prepare")
             if prepare is not None:
                 prepare(cfg, cfg.protocol.estimates, note)
+    # Planner kernels compile (a first run) or load here, once, with a progress line, before any budget.
+    from prism_plan.runs.prewarm import warm_planners
+
+    warm_planners([c.decision for c in conditions if c.kind == "planner"], cfg)
     # Build every plug-in once here, so a missing checkpoint or broken plug-in
     # is reported before any work starts.
     for condition in conditions:
@@ -168,7 +172,12 @@ def compare(out: str | os.PathLike | None, *, profile: str = "paper", world_mode
                    lambda previous, done: {"command": command, "profile": profile, **done})
     result = Comparison(out, cfg, tuple(conditions), json.loads((out / SUMMARY_NAME).read_text(encoding="utf-8")))
     if progress:
+        import click
+
+        from prism_plan.episodes import budget
+
         result.print_table()
+        click.echo(budget.summary_line(result.summary["conditions"], cfg.navigation.planner_time_limit_s))
     if report:
         path = result.report()
         note(f"report: {path}")
