@@ -2,7 +2,9 @@
 
 Experimental Protocols: metrics are computed within each estimate (overall:
 all cases of the estimate pooled; by level: that level's cases), then
-summarised as the unweighted mean and the sample SD across estimates.
+summarised as the unweighted mean and the sample SD across estimates (the
+variability across checkpoints or realisations), each with a 95 % interval
+that treats the world as the unit (:mod:`prism_plan.intervals`).
 Failures count the step cap in all-episode steps; successful-episode steps
 and excess path use successes only.
 """
@@ -15,6 +17,8 @@ from collections.abc import Iterable, Sequence
 from typing import Any
 
 import numpy as np
+
+from prism_plan.intervals import condition_intervals
 
 METRICS = ("success_rate", "steps_all", "steps_success", "excess_path")
 
@@ -90,9 +94,13 @@ def summarise(rows: Iterable[dict[str, Any]], cap: int) -> dict[str, Any]:
         per_level = {level_key(level): [estimate_metrics([r for r in by_estimate[e] if r["randomness"] == level])
                                         for e in estimates] for level in levels}
         curves = np.array([solve_curve(by_estimate[e], cap) for e in estimates])
+        # Beside each mean and SD across estimates: its 95 % interval with the world as the unit.
+        ci = condition_intervals([r for e in estimates for r in by_estimate[e]], METRICS)
         conditions[condition] = {
-            "overall": aggregate(overall),
-            "by_randomness": {key: aggregate(per) for key, per in per_level.items()},
+            "overall": _with_intervals(aggregate(overall), ci["overall"]),
+            "by_randomness": {key: _with_intervals(aggregate(per), ci["by_level"][level])
+                              for level, (key, per) in zip(levels, per_level.items())},
+            "identical_estimates": ci["identical_estimates"],
             "estimates": [dict(m, estimate=e) for e, m in zip(estimates, overall)],
             "estimates_by_randomness": per_level,
             "solve_curve": {"mean": curves.mean(axis=0).tolist(),
@@ -101,6 +109,13 @@ def summarise(rows: Iterable[dict[str, Any]], cap: int) -> dict[str, Any]:
             "diagnostics": _diagnostics([r for e in estimates for r in by_estimate[e]]),
         }
     return conditions
+
+
+def _with_intervals(agg: dict[str, Any], intervals: dict[str, Any]) -> dict[str, Any]:
+    """``aggregate``'s {metric: {mean, sd, n}} with each interval's ci95, se_worlds and worlds added."""
+    for m, interval in intervals.items():
+        agg[m] |= interval.as_dict()
+    return agg
 
 
 def _diagnostics(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:

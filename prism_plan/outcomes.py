@@ -20,13 +20,15 @@ stored key          outcome          planner failure?
 
 The **planner-failure rate** of a condition is its failed calls (invalid path,
 exception, over budget) over all its planner calls; its **fallback rate** is the
-calls that gave no move (any outcome above) over all calls.  A condition whose
-planner calls *mostly fell back to exploration* (fallback rate above one half,
-or a planner condition that never called its planner) is flagged: its numbers
-then measure the exploration fallback more than the planner.  Steps where the
+calls that gave no move (any outcome above) over all calls.  Steps where the
 hypothesis has zero or several goal cells explore without a planner call (for
 memory-only A*, most steps: the goal is unseen); the **exploration share**
-counts every fallback move over all moves, whatever its cause.
+counts every fallback move over all moves, whatever its cause.  A planner
+condition *mostly fell back to exploration* when its exploration share is above
+one half: one definition for every condition, measured in moves, so a condition
+that explores because it never places the goal (no call) and one whose calls
+return no path are judged alike (the fallback rate, a share of calls, missed the
+first kind: memory+astar explored 85 % of its moves unflagged).
 """
 
 from __future__ import annotations
@@ -67,7 +69,7 @@ BLOCKED_MOVE = "blocked move"
 OUTCOMES = (NO_PATH, INVALID_PATH, EXCEPTION, OVER_BUDGET, BLOCKED_MOVE)
 #: The outcomes that count as planner failures.
 FAILURES = (INVALID_PATH, EXCEPTION, OVER_BUDGET)
-#: A condition whose fallback rate is above this "mostly fell back to exploration".
+#: A planner condition whose exploration share (moves) is above this "mostly fell back to exploration".
 MOSTLY_FALLBACK = 0.5
 
 _KEYS = {"no-path": NO_PATH, "invalid-path": INVALID_PATH, "over-time-budget": OVER_BUDGET,
@@ -107,7 +109,7 @@ def rates(diagnostics: Mapping[str, Any], kind: str = "planner") -> dict[str, An
     failed = sum(t["counts"][o] for o in FAILURES)
     unplanned = sum(t["counts"].values())
     share = float(diagnostics.get("fallback_step_share") or 0.0)
-    mostly = (unplanned / calls > MOSTLY_FALLBACK) if calls else (kind == "planner" and share > 0)
+    mostly = kind == "planner" and share > MOSTLY_FALLBACK
     return {"calls": calls, "failed": failed, "unplanned": unplanned,
             "failure_rate": failed / calls if calls else None,
             "fallback_rate": unplanned / calls if calls else None,
@@ -116,11 +118,13 @@ def rates(diagnostics: Mapping[str, Any], kind: str = "planner") -> dict[str, An
 
 def describe(r: Mapping[str, Any]) -> str:
     """What a condition's planner calls returned, e.g. "1,933 of 1,933 calls: exception (RuntimeError)"."""
+    moves = f"{100 * r['exploration_share']:.1f} % of moves by the exploration fallback; "
     if not r["calls"]:
-        return "no planner calls: the world model never gave a single goal cell"
+        return moves + "no planner calls: the world model never gave a single goal cell"
     parts = []
     for name, n in r["counts"].items():
         if n:
             types = f" ({', '.join(r['exception_types'])})" if name == EXCEPTION and r["exception_types"] else ""
             parts.append(f"{n:,} {name}{types}")
-    return f"{r['unplanned']:,} of {r['calls']:,} planner calls gave no move" + (f": {', '.join(parts)}" if parts else "")
+    return moves + f"{r['unplanned']:,} of {r['calls']:,} planner calls gave no move" + (
+        f": {', '.join(parts)}" if parts else "")

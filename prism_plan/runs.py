@@ -73,12 +73,13 @@ def write_summary(store: ResultsStore, run_dir: Path, config: Config) -> dict[st
     if labels := level_labels(config):  # a MovingAI run: its "randomness" keys are bucket ranges
         summary["levels"] = {"meaning": "scenario bucket ranges of world.scenarios, not goal randomness",
                              "labels": {level_key(v): label for v, label in sorted(labels.items())}}
-    from prism_plan.reporting.paired import PAIRED_BASELINE, PairingError, paired_differences
+    from prism_plan.reporting.paired import PairingError, choose_baseline, paired_differences
 
-    try:  # every condition against the centre prior on the same worlds (the report's paired table)
-        summary["paired"] = {"baseline": PAIRED_BASELINE,
-                             "conditions": paired_differences(rows, PAIRED_BASELINE)}
-    except PairingError:  # no centre-prior+astar episodes in this run
+    baseline = choose_baseline(summary["conditions"])
+    try:  # every condition against the baseline on the same worlds (the report's paired table)
+        if baseline is not None:
+            summary["paired"] = {"baseline": baseline, "conditions": paired_differences(rows, baseline)}
+    except PairingError:  # pairs on different worlds
         pass
     atomic_write_text(run_dir / SUMMARY_NAME, json.dumps(summary, indent=2, sort_keys=False))
     return summary

@@ -45,13 +45,35 @@ class SlowOnce(AStarPlanner):
         return super().plan(tiles, start, goal, costs)
 """
 PLANNERS = {"raises": "Raises", "teleports": "Teleports", "gives-up": "Gives", "slow-once": "SlowOnce"}
-EXPECTED = {  # condition -> (the outcome of its calls, whether it mostly fell back)
+EXPECTED = {  # condition -> (the outcome of its calls, whether it mostly fell back: None = as its moves say)
     "memory+raises": (outcomes.EXCEPTION, True),
     "memory+teleports": (outcomes.INVALID_PATH, True),
     "memory+gives-up": (outcomes.NO_PATH, True),
-    "memory+slow-once": (outcomes.OVER_BUDGET, False),
-    "memory+astar": (None, False),
+    "memory+slow-once": (outcomes.OVER_BUDGET, None),
+    "memory+astar": (None, None),
 }
+
+
+def flagged_by_moves(run_dir: Path) -> set[str]:
+    """The conditions whose exploration fallback made more than half of the moves (the one definition)."""
+    conditions = json.loads((run_dir / "summary.json").read_text())["conditions"]
+    flagged = {c for c in EXPECTED if conditions[c]["diagnostics"]["fallback_step_share"] > outcomes.MOSTLY_FALLBACK}
+    assert flagged >= {c for c, (_, mostly) in EXPECTED.items() if mostly}
+    return flagged
+
+
+@pytest.mark.parametrize(("calls", "no_move", "share", "flagged"), [
+    (3277, 0, 0.851, True),     # memory+astar on a quick run: no call failed, yet 85 % of moves explored
+    (3277, 2794, 0.853, True),  # memory+astar-risk: calls answered "no path", as many moves explored
+    (1000, 900, 0.30, False),   # most calls gave no move, but most moves were planned
+    (0, 0, 1.0, True),          # never called its planner: every move explored
+], ids=["no-goal-steps", "no-path-calls", "calls-not-moves", "never-called"])
+def test_one_definition_of_mostly_fell_back_counts_moves(calls, no_move, share, flagged):
+    r = outcomes.rates({"planner_calls": calls, "failure_reasons": {"no-path": no_move},
+                        "fallback_step_share": share}, "planner")
+    assert r["mostly_fallback"] is flagged
+    assert outcomes.describe(r).startswith(f"{100 * share:.1f} % of moves by the exploration fallback")
+    assert outcomes.rates({"planner_calls": 0, "fallback_step_share": share}, "policy")["mostly_fallback"] is False
 
 
 @pytest.fixture(scope="module")
@@ -103,7 +125,7 @@ def test_the_terminal_summary_shows_failure_rates_and_warns(bad_run):
     assert re.search(r"0\.0 %\s+100\.0 %$", lines["memory+gives-up"])
     assert re.search(r"0\.0 %\s+0\.0 %$", lines["memory+astar"])
     warned = set(re.findall(r"^warning: (\S+) mostly fell back to exploration", stderr, re.M))
-    assert warned == {c for c, (_, mostly) in EXPECTED.items() if mostly}
+    assert warned == flagged_by_moves(bad_run[0])
     assert "exception (RuntimeError)" in stderr
 
 
@@ -112,7 +134,7 @@ def test_table_3_and_the_diagnostics_flag_the_same_conditions(bad_run):
     warning = page[page.index('id="fallback-warning"'):]
     warning = warning[:warning.index("</div>")]
     flagged = set(re.findall(r'<code class="cid">([^<]+)</code>', warning))
-    assert flagged == {c for c, (_, mostly) in EXPECTED.items() if mostly}
+    assert flagged == flagged_by_moves(bad_run[0])
     table3 = page[page.index('id="table3-table"'):page.index("</table>", page.index('id="table3-table"'))]
     assert table3.count('class="fallback"') == len(flagged)
     assert "Planner failures (%)" in table3

@@ -12,10 +12,15 @@ for all-episode steps (failures count the step cap, as the paper's metric) and f
 success (in percentage points); it is then summarised like every other metric of
 the project: the unweighted mean and the sample SD across estimates, overall and
 per randomness level.  ``se_pairs`` is the standard error of the pooled pair
-differences (all estimates together), a within-run measure of how well the mean is
-pinned down by the episodes themselves.
+differences (all estimates together); it counts each world once per estimate, so it
+understates the uncertainty.  The honest measure is beside it: ``ci95`` and
+``se_worlds``, a cluster bootstrap over worlds (:mod:`prism_plan.stats`), the
+Wilcoxon signed-rank p-value of the per-world mean differences (``wilcoxon_p``),
+and its Holm adjustment across the whole matrix, per metric (``holm_p``);
+``distinguishable`` marks a difference whose adjusted p is below 0.05 and whose
+interval excludes zero.
 
-    python -m prism_plan.reporting.paired RUN_DIR [RUN_DIR ...] --baseline centre-prior+astar
+    python -m prism_plan.reporting.paired RUN_DIR [RUN_DIR ...] --baseline memory+astar
 
 Several folders of one protocol (the same world seeds) are pooled, e.g. a second
 folder that ran some conditions with fewer estimates.
@@ -32,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from prism_plan.intervals import adjust_family, paired_stats
 from prism_plan.metrics import level_key, mean_sd
 
 #: The two paired quantities: all-episode steps and success (0/1, shown in percentage points).
@@ -39,8 +45,10 @@ PAIRED_METRICS = ("steps_all", "success")
 
 Key = tuple[int, float, int]
 
-#: The control every condition is paired with in summaries and reports: the rule with no learning.
-PAIRED_BASELINE = "centre-prior+astar"
+#: The control every condition is paired with in summaries and reports, the first a run has:
+#: the memory map alone (what every world model adds to), else the rule with no learning.
+DEFAULT_BASELINES = ("memory+astar", "centre-prior+astar")
+PAIRED_BASELINE = DEFAULT_BASELINES[0]
 
 
 class PairingError(ValueError):
@@ -98,6 +106,7 @@ def paired_differences(rows: Iterable[dict[str, Any]], baseline: str,
         mine = grouped.get(cond, {})
         overall: dict[int, list[dict[str, float]]] = defaultdict(list)
         levels: dict[float, dict[int, list[dict[str, float]]]] = defaultdict(lambda: defaultdict(list))
+        keyed: dict[Key, dict[str, float]] = {}
         shared = sorted(set(mine) & set(base))
         partial: list[int] = []
         if complete_only:
@@ -118,10 +127,28 @@ def paired_differences(rows: Iterable[dict[str, Any]], baseline: str,
             d = {m: _value(a, m) - _value(b, m) for m in PAIRED_METRICS}
             overall[key[0]].append(d)
             levels[key[1]][key[0]].append(d)
-        out[cond] = {"overall": _summary(overall),
-                     "by_randomness": {level_key(lv): _summary(levels[lv]) for lv in sorted(levels)},
+            keyed[key] = d
+        out[cond] = {"overall": _with_stats(_summary(overall), keyed),
+                     "by_randomness": {level_key(lv): _with_stats(_summary(levels[lv]),
+                                                                  {k: d for k, d in keyed.items() if k[1] == lv})
+                                       for lv in sorted(levels)},
                      "unpaired": len(mine) - len(shared), "partial_estimates": partial}
+    adjust_family(out, PAIRED_METRICS)
     return out
+
+
+def _with_stats(summary: dict[str, Any], keyed: dict[Key, dict[str, float]]) -> dict[str, Any]:
+    """Add each metric's world-clustered interval and Wilcoxon p (prism_plan.intervals.paired_stats)."""
+    if keyed:
+        for m, extra in paired_stats(keyed, PAIRED_METRICS).items():
+            summary[m] |= {k: v for k, v in extra.items() if k != "mean"}
+    return summary
+
+
+def choose_baseline(conditions: Iterable[str]) -> str | None:
+    """The default baseline of a run: the first of :data:`DEFAULT_BASELINES` it has, else None."""
+    present = set(conditions)
+    return next((b for b in DEFAULT_BASELINES if b in present), None)
 
 
 def _cell(d: dict[str, Any], digits: int) -> str:
@@ -131,21 +158,35 @@ def _cell(d: dict[str, Any], digits: int) -> str:
     return f"{d['mean']:+.{digits}f}{sd}"
 
 
+def _ci(d: dict[str, Any], digits: int) -> str:
+    ci = d.get("ci95")
+    return "—" if not ci else f"[{ci[0]:+.{digits}f}, {ci[1]:+.{digits}f}]"
+
+
+def _p(d: dict[str, Any]) -> str:
+    p = d.get("holm_p")
+    return "—" if p is None else f"{p:.3f}{'*' if d.get('distinguishable') else ''}"
+
+
 def format_tables(diffs: dict[str, dict[str, Any]], baseline: str) -> str:
     """Plain-text tables: overall, then one per metric with a column per randomness level."""
     names = list(diffs)
     width = max([len(n) for n in names] + [9])
     levels = sorted({lv for d in diffs.values() for lv in d["by_randomness"]}, key=float)
     title = (f"Paired differences to {baseline} (condition − baseline; mean ± SD across estimates; "
-             "success in percentage points)")
+             "success in percentage points; 95 % CI and SE over worlds; Holm: Wilcoxon p adjusted "
+             "across the matrix; * distinguishable from zero)")
     header = (f"{'condition':<{width}}  {'pairs':>6}  {'est.':>4}  {'Δ steps (all)':>16}  "
-              f"{'± SE pairs':>10}  {'Δ success (pp)':>16}")
+              f"{'± SE pairs':>10}  {'SE worlds':>9}  {'95 % CI':>17}  {'Holm p':>7}  {'Δ success (pp)':>16}  "
+              f"{'95 % CI':>17}  {'Holm p':>7}")
     lines = [title, "", header]
     for n in names:
         o = diffs[n]["overall"]
-        se = o["steps_all"]["se_pairs"]
+        se, sw = o["steps_all"]["se_pairs"], o["steps_all"].get("se_worlds")
         lines.append(f"{n:<{width}}  {o['pairs']:>6}  {o['steps_all']['n']:>4}  {_cell(o['steps_all'], 3):>16}  "
-                     f"{'' if se is None else f'{se:.3f}':>10}  {_cell(o['success'], 2):>16}")
+                     f"{'' if se is None else f'{se:.3f}':>10}  {'' if sw is None else f'{sw:.3f}':>9}  "
+                     f"{_ci(o['steps_all'], 2):>17}  {_p(o['steps_all']):>7}  {_cell(o['success'], 2):>16}  "
+                     f"{_ci(o['success'], 1):>17}  {_p(o['success']):>7}")
     for metric, title, digits in (("steps_all", "Δ all-episode steps", 3), ("success", "Δ success (pp)", 2)):
         lines += ["", f"{title} by randomness level",
                   f"{'condition':<{width}}  " + "  ".join(f"{'r=' + lv:>16}" for lv in levels)]
@@ -187,14 +228,19 @@ def main(argv: Sequence[str] | None = None) -> int:
                                      description="Paired differences of every condition of a run to a baseline.")
     parser.add_argument("run_dirs", type=Path, nargs="+", metavar="RUN_DIR",
                         help="run folder(s) with results.sqlite; several folders of one protocol are pooled")
-    parser.add_argument("--baseline", default="centre-prior+astar", help="baseline condition (default: %(default)s)")
+    parser.add_argument("--baseline", default=None,
+                        help=f"baseline condition (default: the first present of {', '.join(DEFAULT_BASELINES)})")
     parser.add_argument("--complete-only", action="store_true",
                         help="leave out estimates that have fewer pairs than the baseline (a run stopped part-way)")
     args = parser.parse_args(argv)
     try:
         rows = read_rows(args.run_dirs)
-        diffs = paired_differences(rows, args.baseline, complete_only=args.complete_only)
-        print(format_tables(diffs, args.baseline))
+        baseline = args.baseline or choose_baseline(r["condition"] for r in rows)
+        if baseline is None:
+            raise PairingError(f"no default baseline ({', '.join(DEFAULT_BASELINES)}) in these runs; "
+                               "name one with --baseline")
+        diffs = paired_differences(rows, baseline, complete_only=args.complete_only)
+        print(format_tables(diffs, baseline))
         partial = {c: d["partial_estimates"] for c, d in diffs.items() if d["partial_estimates"]}
         if partial:
             print("\nleft out (incomplete estimates): "

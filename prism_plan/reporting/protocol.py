@@ -1,8 +1,11 @@
 """What a run's protocol measures, and how noisy its numbers are, for the report's opening.
 
 The noise is measured, not assumed: for each condition the standard error of
-its overall mean across estimates (sample SD / sqrt(estimates)); the report
-gives the median and the largest over the run's conditions.
+its overall mean with the world as the unit (the cluster bootstrap's
+``se_worlds`` in the summary), and beside it the standard error across
+estimates alone (sample SD / sqrt(estimates)), which leaves out the variance
+between worlds because every estimate replays the same worlds; the report gives
+the median and the largest over the run's conditions.
 """
 
 from __future__ import annotations
@@ -32,16 +35,28 @@ def _standard_errors(run: RunData, metric: str) -> list[float]:
     return out
 
 
-def noise(run: RunData) -> dict[str, Any] | None:
-    """Median and largest standard error across conditions of overall success (points) and steps.
+def _clustered(run: RunData, metric: str) -> list[float]:
+    return [se for cond in run.ids
+            if (se := ((run.overall(cond) or {}).get(metric) or {}).get("se_worlds")) is not None]
 
-    None when no condition has two or more estimates.
+
+def noise(run: RunData) -> dict[str, Any] | None:
+    """Median and largest standard error across conditions of overall success (points) and steps:
+    over worlds (``clustered_*``) and across estimates alone.
+
+    None when no condition has two or more estimates, or the summary has no world-clustered errors
+    (a published folder written before they existed).
     """
     success, steps = _standard_errors(run, "success_rate"), _standard_errors(run, "steps_all")
-    if not success or not steps:
+    c_success, c_steps = _clustered(run, "success_rate"), _clustered(run, "steps_all")
+    if not success or not steps or not c_success or not c_steps:
         return None
     return {"success_median": f"{statistics.median(success):.1f}", "success_max": f"{max(success):.1f}",
             "steps_median": f"{statistics.median(steps):.1f}", "steps_max": f"{max(steps):.1f}",
+            "clustered_success_median": f"{statistics.median(c_success):.1f}",
+            "clustered_success_max": f"{max(c_success):.1f}",
+            "clustered_steps_median": f"{statistics.median(c_steps):.1f}",
+            "clustered_steps_max": f"{max(c_steps):.1f}",
             "conditions": len(success)}
 
 

@@ -132,36 +132,58 @@ def _read_summary(path: Path) -> dict[str, Any] | None:
     return data if isinstance(data, dict) else None
 
 
-def paired_rows(run: RunData) -> list[dict[str, Any]]:
-    """Paired differences to the centre prior per condition, overall and per level (best first).
-
-    Read from summary.json (``compare`` stores them), else computed from the rows.
-    """
-    from prism_plan.metrics import level_key
-    from prism_plan.reporting.paired import PAIRED_BASELINE, paired_differences
+def paired_baseline(run: RunData) -> str | None:
+    """The paired table's baseline: the run's default (memory+astar first); a folder without its
+    database: the one its summary.json was paired with."""
+    from prism_plan.reporting.paired import choose_baseline
     from prism_plan.runs import SUMMARY_NAME
 
+    if run.rows:
+        return choose_baseline(run.ids)
     stored = (_read_summary(run.run_dir / SUMMARY_NAME) or {}).get("paired") or {}
-    if stored.get("baseline") == PAIRED_BASELINE:
+    return stored.get("baseline") or choose_baseline(run.ids)
+
+
+def paired_rows(run: RunData) -> list[dict[str, Any]]:
+    """Paired differences to the baseline per condition, overall and per level (best first), each
+    with its world-clustered 95 % interval and Holm-adjusted Wilcoxon p.
+
+    Read from summary.json (``compare`` stores them) when it holds the intervals, else computed
+    from the rows.
+    """
+    from prism_plan.metrics import level_key
+    from prism_plan.reporting.paired import paired_differences
+    from prism_plan.runs import SUMMARY_NAME
+
+    baseline = paired_baseline(run)
+    stored = (_read_summary(run.run_dir / SUMMARY_NAME) or {}).get("paired") or {}
+    current = all("holm_p" in d["overall"]["steps_all"] for d in (stored.get("conditions") or {}).values())
+    if stored.get("baseline") == baseline and stored.get("conditions") and (current or not run.rows):
         diffs = stored["conditions"]
-    elif run.rows and PAIRED_BASELINE in run.ids:
-        diffs = paired_differences(run.rows, PAIRED_BASELINE)
+    elif run.rows and baseline in run.ids:
+        diffs = paired_differences(run.rows, baseline)
     else:
         return []
 
-    def cell(d: dict[str, Any]) -> str:
+    def cell(d: dict[str, Any], digits: int = 2) -> dict[str, Any]:
         if d.get("mean") is None:
-            return "–"
+            return {"text": "–", "ci": None, "p": None, "mark": False}
         sd = "" if d.get("sd") is None else f" ± {d['sd']:.2f}"
-        return f"{d['mean']:+.2f}{sd}"
+        ci = d.get("ci95")
+        p = d.get("holm_p")
+        return {"text": f"{d['mean']:+.2f}{sd}",
+                "ci": None if not ci else f"[{ci[0]:+.{digits}f}, {ci[1]:+.{digits}f}]",
+                "p": None if p is None else (f"{p:.3f}" if p >= 0.001 else "< 0.001"),
+                "mark": bool(d.get("distinguishable"))}
 
     out = []
     for cond, d in diffs.items():
         steps = d["overall"]["steps_all"]
         if steps.get("mean") is None:
             continue
-        out.append({"condition": cond, "steps": cell(steps), "success": cell(d["overall"]["success"]),
+        out.append({"condition": cond, "steps": cell(steps), "success": cell(d["overall"]["success"], 1),
                     "pairs": d["overall"]["pairs"], "order": steps["mean"],
+                    "identical": bool(steps.get("identical") and d["overall"]["success"].get("identical")),
                     "levels": [cell(d["by_randomness"].get(level_key(lv), {}).get("steps_all", {}))
                                for lv in run.levels]})
     return sorted(out, key=lambda r: r["order"])
@@ -195,7 +217,7 @@ def context(run: RunData, out: Path) -> dict[str, Any]:
         "table1_rest": tables.table1(run, [c for c in run.ids if c not in tables.table1_primary(run)]),
         "table2": tables.table2(run),
         "comparisons": tables.comparisons(run) if world_source.compares_to_paper(run.config) else [],
-        "paired": paired_rows(run), "paired_baseline": "centre-prior+astar",
+        "paired": paired_rows(run), "paired_baseline": paired_baseline(run),
         "figs": figs, "fig3_paper": paper.FIGURE3, "fig3_missing": [run.label(c) for c in missing_fig3],
         "matrix_world_models": wms, "matrix_planners": pls,
         "policies": [run.label(c["condition"]) for c in run.conditions if c["kind"] == "policy"],

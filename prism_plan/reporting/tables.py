@@ -18,9 +18,12 @@ def fmt(mean: float | None, sd: float | None = None, digits: int = 2) -> str:
 
 def cell(ours: dict[str, Any] | None, published: tuple[float, float] | None,
          digits: int = 2) -> dict[str, Any]:
-    """One table cell: our mean ± SD, the paper's, and ours minus the paper's mean."""
+    """One table cell: our mean ± SD across estimates, its 95 % interval over worlds, the paper's,
+    and ours minus the paper's mean."""
     mean = None if ours is None else ours.get("mean")
+    ci = None if ours is None else ours.get("ci95")
     out: dict[str, Any] = {"ours": fmt(mean, None if ours is None else ours.get("sd"), digits),
+                           "ci": None if not ci or mean is None else f"[{ci[0]:.{digits}f}, {ci[1]:.{digits}f}]",
                            "paper": None, "delta": None}
     if published is not None:
         out["paper"] = fmt(published[0], published[1], digits)
@@ -63,8 +66,10 @@ def table3(run: RunData) -> list[dict[str, Any]]:
             "estimates": len(estimates),
             "episodes": sum(e["episodes"] for e in estimates),
             "in_paper": paper_world and cond in paper.TABLE3,
+            "identical": bool(run.summary.get(cond, {}).get("identical_estimates")),
             "failure_rate": _percent(r["failure_rate"]), "fallback_rate": _percent(r["fallback_rate"]),
             "mostly_fallback": r["mostly_fallback"], "outcomes": outcomes.describe(r),
+            "exploration": f"{100 * r['exploration_share']:.1f}",
             "cells": [
                 cell(overall and overall["success_rate"], published.get("success_rate")),
                 cell(overall and overall["steps_all"], published.get("steps_all")),
@@ -99,6 +104,7 @@ def table1(run: RunData, conditions: list[str] | None = None) -> list[dict[str, 
             ours = run.by_level(cond, level)
             published = (paper.table1(cond, level) or {}) if paper_world else {}
             rows.append({"condition": cond, "label": label(cond),
+                         "identical": bool(run.summary.get(cond, {}).get("identical_estimates")),
                          "cells": [cell(ours and ours[m], published.get(m)) for m in METRICS]})
         groups.append({"level": f"{level:.2f}", "label": labels.get(float(level)), "rows": rows})
     return groups
