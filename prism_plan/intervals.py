@@ -50,18 +50,30 @@ def strata(worlds: Sequence[World]) -> np.ndarray:
     return np.array([levels.index(w[0]) for w in worlds], dtype=np.int64)
 
 
+def _keyed(rows: Iterable[Mapping[str, Any]]) -> dict[tuple[int, float, int], Mapping[str, Any]]:
+    """Rows keyed (estimate, randomness, episode); a row without an episode number (hand-made rows)
+    takes its place among its estimate's rows of that level, the order the protocol plays them."""
+    out: dict[tuple[int, float, int], Mapping[str, Any]] = {}
+    seen: dict[tuple[int, float], int] = {}
+    for r in rows:
+        e, lv = int(r["estimate"]), float(r["randomness"])
+        ep = int(r["episode"]) if "episode" in r else seen.get((e, lv), 0)
+        seen[(e, lv)] = seen.get((e, lv), 0) + 1
+        out[(e, lv, ep)] = r
+    return out
+
+
 def condition_intervals(rows: Iterable[Mapping[str, Any]], metrics: Sequence[str]) -> dict[str, Any]:
     """One condition's intervals: ``{"overall": {metric: Interval}, "by_level": {level: {...}},
     "identical_estimates": bool}``.
 
     The overall interval resamples worlds within each level; a level's resamples its worlds.
     """
-    rows = list(rows)
-    worlds = sorted({(float(r["randomness"]), int(r["episode"])) for r in rows})
-    estimates = sorted({int(r["estimate"]) for r in rows})
+    keyed = _keyed(rows)
+    worlds = sorted({(k[1], k[2]) for k in keyed})
+    estimates = sorted({k[0] for k in keyed})
     labels = strata(worlds)
-    tables = {m: table({(int(r["estimate"]), float(r["randomness"]), int(r["episode"])): metric_value(r, m)
-                        for r in rows}, worlds, estimates) for m in metrics}
+    tables = {m: table({k: metric_value(r, m) for k, r in keyed.items()}, worlds, estimates) for m in metrics}
     overall = {m: stats.cluster_bootstrap(t, labels) for m, t in tables.items()}
     by_level: dict[float, dict[str, stats.Interval]] = {}
     for code, level in enumerate(sorted({w[0] for w in worlds})):

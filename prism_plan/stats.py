@@ -160,9 +160,10 @@ def world_means(table: np.ndarray) -> np.ndarray:
 def wilcoxon_p(differences: np.ndarray) -> float | None:
     """Two-sided Wilcoxon signed-rank p-value of per-world differences (scipy.stats.wilcoxon).
 
-    Zero differences are dropped (scipy's ``zero_method="wilcox"``); when every
-    difference is zero there is no evidence of a difference and the p-value is 1.
-    None for an empty input.
+    Zero differences (worlds where the two conditions agree) are dropped first, as
+    Wilcoxon's original procedure, so scipy uses its exact distribution on the
+    non-zero ones where they are few; when every difference is zero there is no
+    evidence of a difference and the p-value is 1.  None for an empty input.
     """
     from scipy.stats import wilcoxon
 
@@ -170,11 +171,12 @@ def wilcoxon_p(differences: np.ndarray) -> float | None:
     d = d[np.isfinite(d)]
     if d.size == 0:
         return None
-    if not np.any(d != 0):
+    d = d[d != 0]
+    if d.size == 0:
         return 1.0
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # "exact p-value with zeros/ties": scipy falls back itself
-        return float(wilcoxon(d, zero_method="wilcox", alternative="two-sided").pvalue)
+        warnings.simplefilter("ignore")  # ties: scipy notes it falls back to the normal approximation
+        return float(wilcoxon(d, alternative="two-sided").pvalue)
 
 
 def holm(pvalues: Sequence[float | None]) -> list[float | None]:

@@ -7,8 +7,9 @@ same walks, goal candidates, walk tables and vectorised stepping; the baseline
 draws walks from the generator's prior (no tilt, no resampling) and weights
 them by the memory's likelihood afterwards - the scratch method the issue
 reports collapsing.  Reported: CPU and wall ms per predict (CPU time is the
-one-core figure on a shared machine), Kish ESS, and how often the prior draws
-found no consistent walk.
+one-core figure on a shared machine), Kish ESS beside the ESS over distinct
+particles (resampled copies counted once), and how often the prior draws found
+no consistent walk.
 
     python tests/benchmarks/bench_posterior.py [--worlds 8] [--walks 4096]
     python -m pytest tests/benchmarks/bench_posterior.py -m benchmark -s
@@ -83,13 +84,14 @@ def run(worlds: int = 8, walks: int = 4096, seed: int = 0, progress=print) -> di
     model = PosteriorWorldModel(config=PosteriorConfig(walks=walks))
     rng = np.random.default_rng(seed)
     model.predict(views[0], rng)  # build the cached walk tables outside the timing
-    ess, cpu, wall = [], [], []
+    ess, distinct, cpu, wall = [], [], [], []
     for v in views:
         c0, t0 = time.process_time(), time.perf_counter()
         hyp = model.predict(v, rng)
         cpu.append(time.process_time() - c0)
         wall.append(time.perf_counter() - t0)
         ess.append(hyp.info["ess"])
+        distinct.append(hyp.info["ess_distinct"])
     prior_cpu, prior = [], []
     for v in views:
         c0 = time.process_time()
@@ -101,10 +103,13 @@ def run(worlds: int = 8, walks: int = 4096, seed: int = 0, progress=print) -> di
         "cpu_ms_per_predict": 1000 * float(np.mean(cpu)), "wall_ms_per_predict": 1000 * float(np.mean(wall)),
         "cpu_ms_median": 1000 * float(np.median(cpu)),
         "ess_median": float(np.median(ess)), "ess_min": float(np.min(ess)), "fallbacks": model.fallbacks,
+        # Kish ESS counts resampled copies of one particle as many; over distinct particles they count once.
+        "ess_distinct_median": float(np.median(distinct)),
         "prior_cpu_ms_per_predict": 1000 * float(np.mean(prior_cpu)),
         "prior_ess_median": float(np.median([e for e, _ in prior])),
         "prior_no_consistent_walk": sum(k == 0 for _, k in prior),
         "late_ess_median": float(np.median([ess[i] for i in late_idx])) if late_idx else float("nan"),
+        "late_ess_distinct_median": float(np.median([distinct[i] for i in late_idx])) if late_idx else float("nan"),
         "late_prior_ess_median": float(np.median([prior[i][0] for i in late_idx])) if late_idx else float("nan"),
         "late_prior_no_consistent_walk": sum(prior[i][1] == 0 for i in late_idx),
     }

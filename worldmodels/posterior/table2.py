@@ -3,10 +3,13 @@
 Uses the GAN evaluation's snapshots and metrics (:mod:`worldmodels.gan.evaluation`):
 held-out worlds from the WORLDMODEL_EVAL stream, memory after 0, 5, 10 and 20
 moves of the seeded exploration fallback, metrics over cells still unknown.
-The start cell a snapshot does not store is regenerated from the same world
-seed.  Hard predictions are the posterior's ``tiles``; probabilities its
+The start cell is the first cell a snapshot's walk stood on.  Hard predictions are the posterior's ``tiles``; probabilities its
 ``probs``.  Beside the five-class accuracy it reports wall/non-wall accuracy
-with the Bayes rule ``P(wall) > 0.5`` and the all-wall guess on the same cells.
+with the Bayes rule ``P(wall) > 0.5`` and the all-wall guess on the same cells,
+and the sampler's effective sample size two ways: Kish's over the final weights
+(``ess_median``; resampled copies of one particle count as many) and over
+distinct particles (``ess_distinct_median``; copies count once), the honest one.
+The posterior is a Monte Carlo estimate of the exact posterior, not the exact one.
 
     python -m worldmodels.posterior.table2 [--worlds-per-level 40] [--walks 4096] [--out FILE]
 """
@@ -23,15 +26,8 @@ from prism_plan.interfaces import View
 from prism_plan.seeds import WORLDMODEL_EVAL, derive_seed
 from prism_plan.settings import PAPER_LEVELS
 from prism_plan.tiles import GOAL, UNKNOWN, WALL
-from prism_plan.worlds import WorldConfig, generate_world
-from worldmodels.gan.evaluation import (
-    BUDGETS,
-    baselines,
-    goal_metrics,
-    make_snapshots,
-    map_metrics,
-    probability_metrics,
-)
+from prism_plan.wm_metrics import BUDGETS, baselines, goal_metrics, make_snapshots, map_metrics, probability_metrics
+from prism_plan.worlds import WorldConfig
 from worldmodels.posterior.config import PosteriorConfig
 from worldmodels.posterior.model import PosteriorWorldModel
 
@@ -43,9 +39,7 @@ def posterior_table2(worlds_per_level: int = 200, levels: tuple[float, ...] = PA
     world = world or WorldConfig()
     snaps = make_snapshots(worlds_per_level, levels, base, world)
     model = PosteriorWorldModel(world, levels, config or PosteriorConfig())
-    starts = [generate_world(world.size, lv, np.random.default_rng(
-        derive_seed(base, WORLDMODEL_EVAL, "world", float(lv), i))).start
-        for lv in levels for i in range(worlds_per_level) for _ in BUDGETS]
+    starts = [visits[0] for visits in snaps.visits]
     rng = np.random.default_rng(derive_seed(seed, WORLDMODEL_EVAL, "posterior"))
     tiles, probs, ess, distinct = [], [], [], []
     t0 = time.process_time()
@@ -75,14 +69,9 @@ def posterior_table2(worlds_per_level: int = 200, levels: tuple[float, ...] = PA
         out["by_budget"][str(b)] = {
             "wall_nonwall_accuracy": 100.0 * float(np.mean((probs[sel, WALL][u] > 0.5) == (snaps.truth[sel][u] == WALL))),
             "all_wall": 100.0 * float(np.mean(snaps.truth[sel][u] == WALL)),
-            "goal_top1": goal_metrics(probs[sel, GOAL], _subset(snaps, sel))["goal_top1"]}
+            "goal_top1": goal_metrics(probs[sel, GOAL], snaps.subset(sel))["goal_top1"]}
     out["baselines"] = baselines(snaps)
     return out
-
-
-def _subset(snaps, sel):
-    from worldmodels.gan.evaluation import _subset as subset
-    return subset(snaps, sel)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -99,7 +88,7 @@ def main(argv: list[str] | None = None) -> None:
             fh.write(text)
     keys = ("wall_nonwall_accuracy", "all_wall_wall_nonwall_accuracy", "unknown_cell_accuracy", "goal_top1",
             "goal_snapshots", "brier", "ece", "cross_entropy", "snapshots", "fallbacks", "ess_median",
-            "cpu_ms_per_snapshot")
+            "ess_distinct_median", "cpu_ms_per_snapshot")
     for k in keys:
         print(f"{k:34s} {result[k]:.4g}")
     for name, row in result["baselines"].items():
