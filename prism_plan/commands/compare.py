@@ -11,7 +11,7 @@ from pathlib import Path
 import click
 from tqdm import tqdm
 
-from prism_plan import capabilities, outcomes, registry
+from prism_plan import capabilities, checkpoint_fit, outcomes, registry
 from prism_plan.cliutil import profile_option
 from prism_plan.config import load_config
 from prism_plan.errors import Interrupted, UserError, user_errors
@@ -92,11 +92,13 @@ def _names(option: str, value: str | None, kind: str) -> list[str]:
                    "step for all (default, [harness] engine); sequential: one episode after another. "
                    "A run folder never mixes engines.")
 @click.option("--report/--no-report", default=True, show_default=True, help="Write the HTML report at the end.")
+@click.option("--strict", is_flag=True, help="Refuse checkpoints trained for other worlds (generator settings, "
+              "sensor, connectivity, size) than the run's, instead of warning.")
 @user_errors
 def command(world_models: str | None, planners: str | None, policies: str | None, no_dqn: bool,
             out: Path | None, workers: int | None, executor: str | None, ray_address: str | None,
             seed: int | None, profile: str, config_file: Path | None, rerun_stale: bool, engine: str | None,
-            report: bool) -> None:
+            report: bool, strict: bool = False) -> None:
     """Run the comparison and store every episode in OUT/results.sqlite.
 
     Writes OUT/config.toml (resolved configuration), OUT/summary.json (mean and
@@ -143,9 +145,12 @@ def command(world_models: str | None, planners: str | None, policies: str | None
 
     # Build every plug-in once here, so a missing checkpoint or broken plug-in
     # is reported before any work starts.
+    records = []  # what each was built from: its checkpoint must have been trained for these worlds
     for condition in conditions:
         for estimate in range(config.protocol.estimates):
-            condition_parts(condition, config, estimate)
+            wm, decision = condition_parts(condition, config, estimate)
+            records.append({"world_model": hook(wm, "provenance") or {}, "decision": hook(decision, "provenance") or {}})
+    checkpoint_fit.check(records, config, strict=strict, warn=lambda msg: click.echo(msg, err=True))
 
     store = open_run(out, config)
     started = time.time()
