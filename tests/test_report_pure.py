@@ -143,8 +143,11 @@ def test_the_page_says_what_its_profile_measures_and_how_noisy_it_is(run_dir):
     page = (run_dir / "index.html").read_text(encoding="utf-8")
     summary = json.loads((run_dir / "summary.json").read_text())["conditions"]
     se = [s["overall"]["steps_all"]["sd"] / math.sqrt(s["overall"]["steps_all"]["n"]) for s in summary.values()]
+    clustered = [s["overall"]["steps_all"]["se_worlds"] for s in summary.values()]
     assert "the smoke profile" in page
-    assert f"\n{statistics.median(se):.1f} all-episode steps for the median condition" in page
+    text = " ".join(page.split())
+    assert f"{statistics.median(clustered):.1f} all-episode steps for the median condition" in text
+    assert f"points and {statistics.median(se):.1f} steps (median)" in text
 
 
 def test_an_episode_whose_replay_differs_draws_only_what_was_stored(run_dir, tmp_path):

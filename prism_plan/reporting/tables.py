@@ -253,6 +253,20 @@ OUTCOME_HEADINGS = tuple(o.capitalize() for o in outcomes.OUTCOMES)
 _SHORT = {"success_rate": "success (percentage points)", "steps_all": "all-episode steps"}
 
 
+def _paired_ci(run: RunData, a: str, b: str, metric: str) -> str | None:
+    """The 95 % interval over worlds of a − b, paired on the same worlds (None without the rows)."""
+    from prism_plan.reporting.paired import PairingError, paired_differences
+
+    if not run.rows:
+        return None
+    try:
+        d = paired_differences(run.rows, b, [a])[a]["overall"]["success" if metric == "success_rate" else metric]
+    except PairingError:
+        return None
+    ci = d.get("ci95")
+    return None if not ci else f"[{ci[0]:+.2f}, {ci[1]:+.2f}]"
+
+
 def comparisons(run: RunData) -> list[dict[str, Any]]:
     """The paper's quoted differences between conditions, ours beside them."""
     out = []
@@ -262,7 +276,7 @@ def comparisons(run: RunData) -> list[dict[str, Any]]:
         if oa and ob and oa[metric]["mean"] is not None and ob[metric]["mean"] is not None:
             ours = oa[metric]["mean"] - ob[metric]["mean"]
             out.append({"what": what, "ours": f"{ours:+.2f}", "paper": f"{published:+.2f}",
-                        "delta": f"{ours - published:+.2f}", "where": where})
+                        "delta": f"{ours - published:+.2f}", "where": where, "ci": _paired_ci(run, a, b, metric)})
         else:
             out.append({"what": what, "ours": None, "paper": f"{published:+.2f}", "delta": None, "where": where,
                         "missing": [label(c) for c in (a, b) if not run.overall(c)]})
