@@ -44,14 +44,18 @@ def noise(run: RunData) -> dict[str, Any] | None:
     """Median and largest standard error across conditions of overall success (points) and steps:
     over worlds (``clustered_*``) and across estimates alone.
 
-    None when no condition has two or more estimates, or the summary has no world-clustered errors
-    (a published folder written before they existed).
+    None when no condition has two or more estimates; ``clustered`` is False when the summary has no
+    world-clustered errors (a published folder whose summary.json was written before them).
     """
     success, steps = _standard_errors(run, "success_rate"), _standard_errors(run, "steps_all")
     c_success, c_steps = _clustered(run, "success_rate"), _clustered(run, "steps_all")
-    if not success or not steps or not c_success or not c_steps:
+    if not success or not steps:
         return None
-    return {"success_median": f"{statistics.median(success):.1f}", "success_max": f"{max(success):.1f}",
+    if not c_success or not c_steps:
+        return {"success_median": f"{statistics.median(success):.1f}", "success_max": f"{max(success):.1f}",
+                "steps_median": f"{statistics.median(steps):.1f}", "steps_max": f"{max(steps):.1f}",
+                "conditions": len(success), "clustered": False}
+    return {"clustered": True, "success_median": f"{statistics.median(success):.1f}", "success_max": f"{max(success):.1f}",
             "steps_median": f"{statistics.median(steps):.1f}", "steps_max": f"{max(steps):.1f}",
             "clustered_success_median": f"{statistics.median(c_success):.1f}",
             "clustered_success_max": f"{max(c_success):.1f}",
