@@ -124,7 +124,7 @@ def test_the_terminal_summary_shows_failure_rates_and_warns(bad_run):
     assert re.search(r"100\.0 %\s+100\.0 %$", lines["memory+teleports"])
     assert re.search(r"0\.0 %\s+100\.0 %$", lines["memory+gives-up"])
     assert re.search(r"0\.0 %\s+0\.0 %$", lines["memory+astar"])
-    warned = set(re.findall(r"^warning: (\S+) mostly fell back to exploration", stderr, re.M))
+    warned = set(re.findall(r"^warning: (\S+) mostly fell back to exploration", stderr, re.MULTILINE))
     assert warned == flagged_by_moves(bad_run[0])
     assert "exception (RuntimeError)" in stderr
 

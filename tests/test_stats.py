@@ -168,7 +168,7 @@ def rows_of(condition: str, table: np.ndarray, levels: list[float], success: np.
     out = []
     for w, e in itertools.product(range(table.shape[0]), range(table.shape[1])):
         ok = True if success is None else bool(success[w, e])
-        steps = int(round(table[w, e]))
+        steps = round(float(table[w, e]))
         out.append({"condition": condition, "estimate": e, "randomness": levels[w // per], "episode": w % per,
                     "world_seed": w, "success": ok, "steps": steps, "steps_all": steps if ok else 100,
                     "excess": steps % 3 if ok else None, "failure_reasons": {}, "planner_calls": 1,

@@ -26,7 +26,14 @@ from prism_plan.interfaces import View
 from prism_plan.seeds import WORLDMODEL_EVAL, derive_seed
 from prism_plan.settings import PAPER_LEVELS
 from prism_plan.tiles import GOAL, UNKNOWN, WALL
-from prism_plan.wm_metrics import BUDGETS, baselines, goal_metrics, make_snapshots, map_metrics, probability_metrics
+from prism_plan.wm_metrics import (
+    BUDGETS,
+    baselines,
+    goal_metrics,
+    make_snapshots,
+    map_metrics,
+    probability_metrics,
+)
 from prism_plan.worlds import WorldConfig
 from worldmodels.posterior.config import PosteriorConfig
 from worldmodels.posterior.model import PosteriorWorldModel
