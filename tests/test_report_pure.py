@@ -164,3 +164,25 @@ def test_an_episode_whose_replay_differs_draws_only_what_was_stored(run_dir, tmp
     notes = [e["note"] for d in drawn for e in d["episodes"]]
     assert "differs from the stored one" in notes[0] and "not shown" in notes[0]
     assert not any(notes[1:])
+
+
+def test_the_page_shows_world_intervals_deterministic_conditions_and_the_paired_baseline(run_dir):
+    import json
+    import re
+
+    page = (run_dir / "index.html").read_text(encoding="utf-8")
+    summary = json.loads((run_dir / "summary.json").read_text())
+    cp = summary["conditions"]["centre-prior+astar"]
+    assert cp["identical_estimates"] is True and cp["overall"]["steps_all"]["sd"] == 0.0
+    assert summary["conditions"]["memory+astar"]["identical_estimates"] is False
+    lo, hi = cp["overall"]["steps_all"]["ci95"]
+    table3 = page[page.index('id="table3-table"'):page.index("</table>", page.index('id="table3-table"'))]
+    assert f"[{lo:.2f}, {hi:.2f}]" in table3
+    names = {re.search(r'<code class="cid[^"]*">([^<]+)</code>', cell).group(1): cell
+             for cell in re.findall(r'<td class="name">(.*?)</td>', table3)}
+    assert "deterministic" in names["centre-prior+astar"] and "deterministic" not in names["memory+astar"]
+    assert summary["paired"]["baseline"] == "memory+astar"
+    paired = page[page.index('id="paired-table"'):page.index("</table>", page.index('id="paired-table"'))]
+    cell = summary["paired"]["conditions"]["centre-prior+astar"]["overall"]["steps_all"]
+    assert f"[{cell['ci95'][0]:+.2f}, {cell['ci95'][1]:+.2f}]" in paired
+    assert ("✓" in paired) == cell["distinguishable"]
