@@ -17,6 +17,7 @@ from prism_plan.errors import UserError
 from prism_plan.files import atomic_write_bytes, atomic_write_text  # noqa: F401  (re-exported)
 from prism_plan.maps.source import largest_cap, level_labels
 from prism_plan.metrics import level_key, summarise
+from prism_plan.stats import intervals_note
 from prism_plan.store import DB_NAME, ResultsStore
 
 CONFIG_NAME = "config.toml"
@@ -69,6 +70,7 @@ def write_summary(store: ResultsStore, run_dir: Path, config: Config) -> dict[st
         "condition_info": {c["condition"]: c for c in store.conditions()},
         # condition -> estimate -> what its plug-ins were built from (checkpoint hashes, epochs)
         "provenance": {c: {str(e): d for e, d in per.items()} for c, per in store.all_provenance().items()},
+        "intervals": intervals_note(),  # what ci95, se_worlds, wilcoxon_p, holm_p and distinguishable mean
     }
     if labels := level_labels(config):  # a MovingAI run: its "randomness" keys are bucket ranges
         summary["levels"] = {"meaning": "scenario bucket ranges of world.scenarios, not goal randomness",

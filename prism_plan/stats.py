@@ -221,3 +221,15 @@ def paired_comparison(condition: np.ndarray, baseline: np.ndarray,
     per_world = world_means(diff)
     return PairedComparison(cluster_bootstrap(diff, strata, n_boot=n_boot, seed=seed),
                             wilcoxon_p(per_world), bool(per_world.size and not np.any(per_world != 0)))
+
+
+def intervals_note() -> dict[str, object]:
+    """summary.json's description of its intervals and tests (so the file explains itself)."""
+    return {"unit": "the world: the case (randomness level, episode); its estimates are repeated measures",
+            "ci95": f"percentile cluster bootstrap over worlds ({N_BOOT} replicates, seed {SEED}); overall: "
+                    "worlds resampled within each level, as the design fixes episodes per level",
+            "se_worlds": "the bootstrap's standard error (SD of the replicates)",
+            "sd": "sample SD across estimates: variability across checkpoints or realisations, not a CI",
+            "wilcoxon_p": "two-sided Wilcoxon signed-rank p of the per-world mean differences (zeros dropped)",
+            "holm_p": "Holm-adjusted across the paired matrix (every condition, overall and each level), per metric",
+            "distinguishable": f"holm_p < {ALPHA} and ci95 excludes zero"}

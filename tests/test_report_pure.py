@@ -175,6 +175,7 @@ def test_the_page_shows_world_intervals_deterministic_conditions_and_the_paired_
     cp = summary["conditions"]["centre-prior+astar"]
     assert cp["identical_estimates"] is True and cp["overall"]["steps_all"]["sd"] == 0.0
     assert summary["conditions"]["memory+astar"]["identical_estimates"] is False
+    assert summary["intervals"]["unit"].startswith("the world") and "seed" in summary["intervals"]["ci95"]
     lo, hi = cp["overall"]["steps_all"]["ci95"]
     table3 = page[page.index('id="table3-table"'):page.index("</table>", page.index('id="table3-table"'))]
     assert f"[{lo:.2f}, {hi:.2f}]" in table3
