@@ -52,7 +52,8 @@ def sidecar_mismatches(sidecar: Mapping[str, Any], config: Any) -> list[str]:
     run_world = config.world
     out = []
     generated = getattr(run_world, "source", "generated") == "generated"
-    for name in GENERATOR_FIELDS if generated else ("size",):
+    # A fixed map's grid is not the generator's: its shape is the supports_size hook's to check.
+    for name in GENERATOR_FIELDS if generated else ():
         if name in world and world[name] != getattr(run_world, name):
             out.append(f"world.{name}: trained {world[name]!r}, run {getattr(run_world, name)!r}")
     trained_conn = world.get("connectivity", UNRECORDED_CONNECTIVITY)
