@@ -103,8 +103,14 @@ def compare(out: str | os.PathLike | None, *, profile: str = "paper", world_mode
             planners: Names = None, policies: Names = None, dqn: bool = True, config: Any = None,
             seed: int | None = None, workers: int | None = None, executor: str | None = None,
             engine: str | None = None, report: bool = True, progress: bool = True,
-            ray_address: str | None = None, rerun_stale: bool = False) -> Comparison:
+            ray_address: str | None = None, rerun_stale: bool = False, worlds: str | None = None,
+            size: int | None = None, split: str | None = None, strict: bool = False) -> Comparison:
     """Run every world model x planner (and the learned policies) into the run folder ``out``.
+
+    ``worlds``, ``size`` and ``split`` are shorthands for ``[world] source``, ``[world] size`` and
+    ``[protocol] split``; with either of the first two a run keeps the paper's 100-step cap only
+    where it is 10x10 (elsewhere the cap becomes one step per cell unless the configuration sets
+    another than 100).  ``strict`` refuses checkpoints trained for other worlds than the run's.
 
     Names are lists or ``"a,b"``; None is every registered plug-in that loads.
     Episodes already stored in ``out`` are kept (the same call resumes); a folder
@@ -126,7 +132,15 @@ def compare(out: str | os.PathLike | None, *, profile: str = "paper", world_mode
         overrides["harness"] = {"engine": engine}
     if executor is not None:
         overrides.setdefault("harness", {})["executor"] = executor
+    if worlds is not None:
+        overrides.setdefault("world", {})["source"] = worlds
+    if size is not None:
+        overrides.setdefault("world", {})["size"] = size
+    if split is not None:
+        overrides.setdefault("protocol", {})["split"] = split
     cfg = resolve_config(profile, config, overrides)
+    if (worlds is not None or size is not None) and cfg.navigation.max_steps == 100 and cfg.world.size != 10:
+        cfg = resolve_config(profile, config, {**overrides, "navigation": {"max_steps": 0}})
     wms = select_names("--world-models", world_models, "worldmodel")
     pls = select_names("--planners", planners, "planner")
     pols = [] if not dqn else select_names("--policies", policies, "policy")
@@ -163,9 +177,14 @@ def compare(out: str | os.PathLike | None, *, profile: str = "paper", world_mode
     warm_planners([c.decision for c in conditions if c.kind == "planner"], cfg)
     # Build every plug-in once here, so a missing checkpoint or broken plug-in
     # is reported before any work starts.
+    records = []  # what each was built from: its checkpoint must have been trained for these worlds
     for condition in conditions:
         for estimate in range(cfg.protocol.estimates):
-            condition_parts(condition, cfg, estimate)
+            wm, decision = condition_parts(condition, cfg, estimate)
+            records.append({"world_model": hook(wm, "provenance") or {}, "decision": hook(decision, "provenance") or {}})
+    from prism_plan.runs import checkpoint_fit
+
+    checkpoint_fit.check(records, cfg, strict=strict, warn=say)
 
     command = _reproduce(world_models, planners, policies, dqn, out, seed, profile, _config_file(config, out), engine)
     _run(out, cfg, conditions, workers, ray_address, rerun_stale, progress, note,

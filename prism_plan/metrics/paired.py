@@ -12,10 +12,18 @@ for all-episode steps (failures count the step cap, as the paper's metric) and f
 success (in percentage points); it is then summarised like every other metric of
 the project: the unweighted mean and the sample SD across estimates, overall and
 per randomness level.  ``se_pairs`` is the standard error of the pooled pair
-differences (all estimates together), a within-run measure of how well the mean is
-pinned down by the episodes themselves.
+differences (all estimates together); it counts each world once per estimate, so it
+understates the uncertainty.  The honest measure is beside it: ``ci95`` and
+``se_worlds``, a cluster bootstrap over worlds (:mod:`prism_plan.metrics.stats`), the
+Wilcoxon signed-rank p-value of the per-world mean differences (``wilcoxon_p``),
+and its Holm adjustment across the whole matrix, per metric (``holm_p``);
+``distinguishable`` marks a difference whose adjusted p is below 0.05 and whose
+interval excludes zero.
 
-The tables of a run folder: ``python -m prism_plan.reporting.paired RUN_DIR`` (see there).
+(plain-text tables of a run folder: ``python -m prism_plan.reporting.paired RUN_DIR``)
+
+Several folders of one protocol (the same world seeds) are pooled, e.g. a second
+folder that ran some conditions with fewer estimates.
 """
 
 from __future__ import annotations
@@ -27,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from prism_plan.metrics.intervals import adjust_family, paired_stats
 from prism_plan.metrics.summary import level_key, mean_sd
 
 #: The two paired quantities: all-episode steps and success (0/1, shown in percentage points).
@@ -34,8 +43,10 @@ PAIRED_METRICS = ("steps_all", "success")
 
 Key = tuple[int, float, int]
 
-#: The control every condition is paired with in summaries and reports: the rule with no learning.
-PAIRED_BASELINE = "centre-prior+astar"
+#: The control every condition is paired with in summaries and reports, the first a run has:
+#: the memory map alone (what every world model adds to), else the rule with no learning.
+DEFAULT_BASELINES = ("memory+astar", "centre-prior+astar")
+PAIRED_BASELINE = DEFAULT_BASELINES[0]
 
 
 class PairingError(ValueError):
@@ -93,6 +104,7 @@ def paired_differences(rows: Iterable[dict[str, Any]], baseline: str,
         mine = grouped.get(cond, {})
         overall: dict[int, list[dict[str, float]]] = defaultdict(list)
         levels: dict[float, dict[int, list[dict[str, float]]]] = defaultdict(lambda: defaultdict(list))
+        keyed: dict[Key, dict[str, float]] = {}
         shared = sorted(set(mine) & set(base))
         partial: list[int] = []
         if complete_only:
@@ -113,7 +125,25 @@ def paired_differences(rows: Iterable[dict[str, Any]], baseline: str,
             d = {m: _value(a, m) - _value(b, m) for m in PAIRED_METRICS}
             overall[key[0]].append(d)
             levels[key[1]][key[0]].append(d)
-        out[cond] = {"overall": _summary(overall),
-                     "by_randomness": {level_key(lv): _summary(levels[lv]) for lv in sorted(levels)},
+            keyed[key] = d
+        out[cond] = {"overall": _with_stats(_summary(overall), keyed),
+                     "by_randomness": {level_key(lv): _with_stats(_summary(levels[lv]),
+                                                                  {k: d for k, d in keyed.items() if k[1] == lv})
+                                       for lv in sorted(levels)},
                      "unpaired": len(mine) - len(shared), "partial_estimates": partial}
+    adjust_family(out, PAIRED_METRICS)
     return out
+
+
+def _with_stats(summary: dict[str, Any], keyed: dict[Key, dict[str, float]]) -> dict[str, Any]:
+    """Add each metric's world-clustered interval and Wilcoxon p (prism_plan.metrics.intervals.paired_stats)."""
+    if keyed:
+        for m, extra in paired_stats(keyed, PAIRED_METRICS).items():
+            summary[m] |= {k: v for k, v in extra.items() if k != "mean"}
+    return summary
+
+
+def choose_baseline(conditions: Iterable[str]) -> str | None:
+    """The default baseline of a run: the first of :data:`DEFAULT_BASELINES` it has, else None."""
+    present = set(conditions)
+    return next((b for b in DEFAULT_BASELINES if b in present), None)

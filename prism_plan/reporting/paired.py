@@ -1,7 +1,7 @@
 """Paired differences of a run's conditions to a baseline, as plain-text tables (computed in
 :mod:`prism_plan.metrics.paired`).
 
-    python -m prism_plan.reporting.paired RUN_DIR [RUN_DIR ...] --baseline centre-prior+astar
+    python -m prism_plan.reporting.paired RUN_DIR [RUN_DIR ...] --baseline memory+astar
 
 Several folders of one protocol (the same world seeds) are pooled, e.g. a second
 folder that ran some conditions with fewer estimates.
@@ -14,10 +14,17 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from prism_plan.metrics.paired import PAIRED_BASELINE, PAIRED_METRICS, PairingError, paired_differences
+from prism_plan.metrics.paired import (
+    DEFAULT_BASELINES,
+    PAIRED_BASELINE,
+    PAIRED_METRICS,
+    PairingError,
+    choose_baseline,
+    paired_differences,
+)
 
-__all__ = ["PAIRED_BASELINE", "PAIRED_METRICS", "PairingError", "format_tables", "main", "paired_differences",
-           "read_rows"]
+__all__ = ["DEFAULT_BASELINES", "PAIRED_BASELINE", "PAIRED_METRICS", "PairingError", "choose_baseline",
+           "format_tables", "main", "paired_differences", "read_rows"]
 
 
 def _cell(d: dict[str, Any], digits: int) -> str:
@@ -27,21 +34,35 @@ def _cell(d: dict[str, Any], digits: int) -> str:
     return f"{d['mean']:+.{digits}f}{sd}"
 
 
+def _ci(d: dict[str, Any], digits: int) -> str:
+    ci = d.get("ci95")
+    return "—" if not ci else f"[{ci[0]:+.{digits}f}, {ci[1]:+.{digits}f}]"
+
+
+def _p(d: dict[str, Any]) -> str:
+    p = d.get("holm_p")
+    return "—" if p is None else f"{p:.3f}{'*' if d.get('distinguishable') else ''}"
+
+
 def format_tables(diffs: dict[str, dict[str, Any]], baseline: str) -> str:
     """Plain-text tables: overall, then one per metric with a column per randomness level."""
     names = list(diffs)
     width = max([len(n) for n in names] + [9])
     levels = sorted({lv for d in diffs.values() for lv in d["by_randomness"]}, key=float)
     title = (f"Paired differences to {baseline} (condition − baseline; mean ± SD across estimates; "
-             "success in percentage points)")
+             "success in percentage points; 95 % CI and SE over worlds; Holm: Wilcoxon p adjusted "
+             "across the matrix; * distinguishable from zero)")
     header = (f"{'condition':<{width}}  {'pairs':>6}  {'est.':>4}  {'Δ steps (all)':>16}  "
-              f"{'± SE pairs':>10}  {'Δ success (pp)':>16}")
+              f"{'± SE pairs':>10}  {'SE worlds':>9}  {'95 % CI':>17}  {'Holm p':>7}  {'Δ success (pp)':>16}  "
+              f"{'95 % CI':>17}  {'Holm p':>7}")
     lines = [title, "", header]
     for n in names:
         o = diffs[n]["overall"]
-        se = o["steps_all"]["se_pairs"]
+        se, sw = o["steps_all"]["se_pairs"], o["steps_all"].get("se_worlds")
         lines.append(f"{n:<{width}}  {o['pairs']:>6}  {o['steps_all']['n']:>4}  {_cell(o['steps_all'], 3):>16}  "
-                     f"{'' if se is None else f'{se:.3f}':>10}  {_cell(o['success'], 2):>16}")
+                     f"{'' if se is None else f'{se:.3f}':>10}  {'' if sw is None else f'{sw:.3f}':>9}  "
+                     f"{_ci(o['steps_all'], 2):>17}  {_p(o['steps_all']):>7}  {_cell(o['success'], 2):>16}  "
+                     f"{_ci(o['success'], 1):>17}  {_p(o['success']):>7}")
     for metric, title, digits in (("steps_all", "Δ all-episode steps", 3), ("success", "Δ success (pp)", 2)):
         lines += ["", f"{title} by randomness level",
                   f"{'condition':<{width}}  " + "  ".join(f"{'r=' + lv:>16}" for lv in levels)]
@@ -83,14 +104,19 @@ def main(argv: Sequence[str] | None = None) -> int:
                                      description="Paired differences of every condition of a run to a baseline.")
     parser.add_argument("run_dirs", type=Path, nargs="+", metavar="RUN_DIR",
                         help="run folder(s) with results.sqlite; several folders of one protocol are pooled")
-    parser.add_argument("--baseline", default="centre-prior+astar", help="baseline condition (default: %(default)s)")
+    parser.add_argument("--baseline", default=None,
+                        help=f"baseline condition (default: the first present of {', '.join(DEFAULT_BASELINES)})")
     parser.add_argument("--complete-only", action="store_true",
                         help="leave out estimates that have fewer pairs than the baseline (a run stopped part-way)")
     args = parser.parse_args(argv)
     try:
         rows = read_rows(args.run_dirs)
-        diffs = paired_differences(rows, args.baseline, complete_only=args.complete_only)
-        print(format_tables(diffs, args.baseline))
+        baseline = args.baseline or choose_baseline(r["condition"] for r in rows)
+        if baseline is None:
+            raise PairingError(f"no default baseline ({', '.join(DEFAULT_BASELINES)}) in these runs; "
+                               "name one with --baseline")
+        diffs = paired_differences(rows, baseline, complete_only=args.complete_only)
+        print(format_tables(diffs, baseline))
         partial = {c: d["partial_estimates"] for c, d in diffs.items() if d["partial_estimates"]}
         if partial:
             print("\nleft out (incomplete estimates): "

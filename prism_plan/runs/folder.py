@@ -17,6 +17,7 @@ from prism_plan.errors import UserError
 from prism_plan.files import atomic_write_bytes, atomic_write_text  # noqa: F401  (re-exported)
 from prism_plan.runs.worlds import largest_cap, level_labels
 from prism_plan.metrics.summary import level_key, summarise
+from prism_plan.metrics.stats import intervals_note
 from prism_plan.runs.store import DB_NAME, ResultsStore
 
 CONFIG_NAME = "config.toml"
@@ -69,16 +70,18 @@ def write_summary(store: ResultsStore, run_dir: Path, config: Config) -> dict[st
         "condition_info": {c["condition"]: c for c in store.conditions()},
         # condition -> estimate -> what its plug-ins were built from (checkpoint hashes, epochs)
         "provenance": {c: {str(e): d for e, d in per.items()} for c, per in store.all_provenance().items()},
+        "intervals": intervals_note(),  # what ci95, se_worlds, wilcoxon_p, holm_p and distinguishable mean
     }
     if labels := level_labels(config):  # a MovingAI run: its "randomness" keys are bucket ranges
         summary["levels"] = {"meaning": "scenario bucket ranges of world.scenarios, not goal randomness",
                              "labels": {level_key(v): label for v, label in sorted(labels.items())}}
-    from prism_plan.metrics.paired import PAIRED_BASELINE, PairingError, paired_differences
+    from prism_plan.metrics.paired import PairingError, choose_baseline, paired_differences
 
-    try:  # every condition against the centre prior on the same worlds (the report's paired table)
-        summary["paired"] = {"baseline": PAIRED_BASELINE,
-                             "conditions": paired_differences(rows, PAIRED_BASELINE)}
-    except PairingError:  # no centre-prior+astar episodes in this run
+    baseline = choose_baseline(summary["conditions"])
+    try:  # every condition against the baseline on the same worlds (the report's paired table)
+        if baseline is not None:
+            summary["paired"] = {"baseline": baseline, "conditions": paired_differences(rows, baseline)}
+    except PairingError:  # pairs on different worlds
         pass
     atomic_write_text(run_dir / SUMMARY_NAME, json.dumps(summary, indent=2, sort_keys=False))
     return summary

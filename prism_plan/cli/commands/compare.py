@@ -41,11 +41,19 @@ from prism_plan.core.settings import ENGINES, EXECUTORS
                    "step for all (default, [harness] engine); sequential: one episode after another. "
                    "A run folder never mixes engines.")
 @click.option("--report/--no-report", default=True, show_default=True, help="Write the HTML report at the end.")
+@click.option("--worlds", metavar="SOURCE", default=None,
+              help="World source ([world] source): generated (the paper's), a family (rooms, maze, random, "
+                   "warehouse, caves), movingai or a plug-in's (prism-plan list).")
+@click.option("--size", type=click.IntRange(min=3), default=None, help="Grid side ([world] size) of generated worlds.")
+@click.option("--split", type=click.Choice(["test", "tune"]), default=None,
+              help="[protocol] split: test (the evaluation worlds, default) or tune (worlds for choosing settings).")
+@click.option("--strict", is_flag=True, help="Refuse checkpoints trained for other worlds (generator settings, "
+              "sensor, connectivity, size) than the run's, instead of warning.")
 @user_errors
 def command(world_models: str | None, planners: str | None, policies: str | None, no_dqn: bool,
             out: Path | None, workers: int | None, executor: str | None, ray_address: str | None,
             seed: int | None, profile: str, config_file: Path | None, rerun_stale: bool, engine: str | None,
-            report: bool) -> None:
+            report: bool, worlds: str | None, size: int | None, split: str | None, strict: bool) -> None:
     """Run the comparison and store every episode in OUT/results.sqlite.
 
     Writes OUT/config.toml (resolved configuration), OUT/summary.json (mean and
@@ -56,4 +64,5 @@ def command(world_models: str | None, planners: str | None, policies: str | None
 
     compare(out, profile=profile, world_models=world_models, planners=planners, policies=policies, dqn=not no_dqn,
             config=config_file, seed=seed, workers=workers, executor=executor, engine=engine, report=report,
-            ray_address=ray_address, rerun_stale=rerun_stale)
+            ray_address=ray_address, rerun_stale=rerun_stale, worlds=worlds, size=size, split=split,
+            strict=strict)
