@@ -14,6 +14,7 @@ of the last two kinds instead.
 
 from __future__ import annotations
 
+import errno
 import functools
 import os
 from collections.abc import Callable
@@ -45,6 +46,17 @@ def _first_line(exc: BaseException) -> str:
     return text.splitlines()[0] if text else type(exc).__name__
 
 
+#: OSError codes of a place the user may not write to (``--out`` on a read-only folder or file system).
+_NOT_PERMITTED = (errno.EACCES, errno.EPERM, errno.EROFS)
+
+
+def _not_permitted(exc: OSError) -> str:
+    where = f"{exc.filename!r}" if exc.filename is not None else "a path"
+    reason = (exc.strerror or type(exc).__name__).lower()
+    return (f"{reason}: {where} (a place this user may not write to or read; choose another --out, "
+            "or fix the path's permissions)")
+
+
 def user_errors(fn: F) -> F:
     """Decorate a click command with the policy above."""
     from prism_plan.harness import UnitFailure
@@ -66,6 +78,8 @@ def user_errors(fn: F) -> F:
         except KeyboardInterrupt:
             raise Interrupted("stopped before finishing") from None
         except Exception as exc:
+            if isinstance(exc, OSError) and exc.errno in _NOT_PERMITTED:
+                raise click.UsageError(_not_permitted(exc)) from None
             if DEBUG["on"]:
                 raise
             raise click.ClickException(f"internal error: {type(exc).__name__}: {_first_line(exc)} "
