@@ -19,7 +19,7 @@ def prism(args: list[str], cwd: Path, extra_path: Path | None = None, timeout: f
     env = dict(os.environ)
     if extra_path is not None:
         env["PYTHONPATH"] = os.pathsep.join([str(extra_path), env.get("PYTHONPATH", "")])
-    return subprocess.run([sys.executable, "-m", "prism_plan", *args], capture_output=True, text=True, cwd=cwd,
+    return subprocess.run([sys.executable, "-m", "prism_plan", *args], capture_output=True, text=True, cwd=cwd, check=False,
                           env=env, timeout=timeout)
 
 
@@ -51,3 +51,20 @@ def test_an_out_folder_that_cannot_be_written_is_a_user_mistake(command, tmp_pat
     (line,) = error_lines(res.stderr)
     assert "internal error" not in line and "Traceback" not in res.stderr
     assert str(out) in line and "--out" in line
+
+
+@pytest.mark.parametrize("content", ["bytes", "header"], ids=["random-bytes", "binary-after-the-header"])
+def test_a_malformed_map_quotes_a_short_escaped_excerpt(content, tmp_path):
+    """A .map of random bytes: the error names file and line and quotes at most a short, ASCII excerpt."""
+    import numpy as np
+
+    noise = np.random.default_rng(20).integers(0, 256, 4096, dtype=np.uint8).tobytes().replace(b"\n", b"")
+    path = tmp_path / "noise.map"
+    path.write_bytes(noise if content == "bytes" else b"type octile\nheight " + noise)
+    res = prism(["bench", "--maps", str(path), "--planners", "astar", "--out", str(tmp_path / "b")], tmp_path)
+    assert res.returncode == 2, res.stderr
+    (line,) = error_lines(res.stderr)
+    assert line.startswith(f"Error: {path}:{1 if content == 'bytes' else 2}: ")
+    quoted = line[len(f"Error: {path}:1: "):]
+    assert len(quoted) <= 120, quoted
+    assert quoted.isascii() and quoted.isprintable(), quoted

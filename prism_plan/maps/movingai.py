@@ -56,6 +56,23 @@ class MapFormatError(UserError):
     """A map or scenario file that does not follow the MovingAI format; says file and line."""
 
 
+#: At most this many characters of a file's text are quoted in an error.
+EXCERPT_CHARS = 40
+
+
+def _excerpt(text: str) -> str:
+    """``text`` quoted for a one-line error: escaped to printable ASCII and cut to about
+    :data:`EXCERPT_CHARS` characters (a binary file's first "line" can be thousands of bytes)."""
+    out, size = [], 0
+    for ch in text:
+        piece = ch if ch.isascii() and ch.isprintable() else ch.encode("unicode_escape").decode("ascii")
+        if size + len(piece) > EXCERPT_CHARS:
+            return "'" + "".join(out) + f"'... ({len(text)} characters)"
+        out.append(piece)
+        size += len(piece)
+    return "'" + "".join(out) + "'"
+
+
 @dataclass(frozen=True)
 class Scenario:
     """One MovingAI query: ``start`` and ``goal`` as ``(row, col)``; ``optimal`` its shortest length."""
@@ -83,11 +100,11 @@ def _header_value(path: Path, lines: list[str], index: int, key: str) -> int:
     line = lines[index] if index < len(lines) else ""
     parts = line.split()
     if len(parts) != 2 or parts[0] != key:
-        raise MapFormatError(f"{path}:{index + 1}: expected '{key} <number>', got {line!r}")
+        raise MapFormatError(f"{path}:{index + 1}: expected '{key} <number>', got {_excerpt(line)}")
     try:
         value = int(parts[1])
     except ValueError:
-        raise MapFormatError(f"{path}:{index + 1}: {key} must be a whole number, got {parts[1]!r}") from None
+        raise MapFormatError(f"{path}:{index + 1}: {key} must be a whole number, got {_excerpt(parts[1])}") from None
     if value < 1:
         raise MapFormatError(f"{path}:{index + 1}: {key} must be at least 1, got {value}")
     return value
@@ -99,11 +116,11 @@ def read_map(path: str | Path) -> np.ndarray:
     lines = _lines(path)
     first = lines[0].split() if lines else []
     if first[:1] != ["type"] or len(first) != 2:
-        raise MapFormatError(f"{path}:1: expected 'type octile', got {(lines[0] if lines else '')!r}")
+        raise MapFormatError(f"{path}:1: expected 'type octile', got {_excerpt(lines[0] if lines else '')}")
     height = _header_value(path, lines, 1, "height")
     width = _header_value(path, lines, 2, "width")
     if len(lines) < 4 or lines[3].strip() != "map":
-        raise MapFormatError(f"{path}:4: expected 'map', got {(lines[3] if len(lines) > 3 else '')!r}")
+        raise MapFormatError(f"{path}:4: expected 'map', got {_excerpt(lines[3] if len(lines) > 3 else '')}")
     rows = lines[4:]
     while rows and not rows[-1].strip():
         rows.pop()  # a trailing newline (or several)
@@ -119,7 +136,7 @@ def read_map(path: str | Path) -> np.ndarray:
             code = CHAR_CODES.get(ch)
             if code is None:
                 known = " ".join(CHAR_CODES)
-                raise MapFormatError(f"{path}:{r + 5}: unknown map character {ch!r} in column {c} "
+                raise MapFormatError(f"{path}:{r + 5}: unknown map character {_excerpt(ch)} in column {c} "
                                      f"(known: {known})")
             tiles[r, c] = code
     return tiles
@@ -140,7 +157,7 @@ def _scenario(path: Path, number: int, parts: list[str]) -> Scenario:
         optimal = float(parts[8])
     except ValueError:
         raise MapFormatError(f"{path}:{number}: expected 'bucket map width height start_x start_y goal_x "
-                             f"goal_y optimal' with whole numbers and a length, got {' '.join(parts)!r}") from None
+                             f"goal_y optimal' with whole numbers and a length, got {_excerpt(' '.join(parts))}") from None
     return Scenario(bucket, parts[1], width, height, (sy, sx), (gy, gx), optimal)
 
 
@@ -154,7 +171,7 @@ def numbered_scenarios(path: str | Path) -> list[tuple[int, Scenario]]:
     lines = _lines(path)
     head = lines[0].split() if lines else []
     if len(head) != 2 or head[0] != "version" or head[1] not in ("1", "1.0"):
-        raise MapFormatError(f"{path}:1: expected 'version 1', got {(lines[0] if lines else '')!r}")
+        raise MapFormatError(f"{path}:1: expected 'version 1', got {_excerpt(lines[0] if lines else '')}")
     scenarios: list[tuple[int, Scenario]] = []
     body = [(number, line.split()) for number, line in enumerate(lines[1:], start=2)]
     for i, (number, parts) in enumerate(body):
@@ -165,7 +182,7 @@ def numbered_scenarios(path: str | Path) -> list[tuple[int, Scenario]]:
             if trailing:
                 break  # free text after the last scenario line
             raise MapFormatError(f"{path}:{number}: expected 9 fields 'bucket map width height start_x "
-                                 f"start_y goal_x goal_y optimal', got {' '.join(parts)!r}")
+                                 f"start_y goal_x goal_y optimal', got {_excerpt(' '.join(parts))}")
         scenarios.append((number, _scenario(path, number, parts)))
     return scenarios
 
