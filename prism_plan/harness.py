@@ -218,7 +218,8 @@ def run_unit(unit: WorkUnit, config: Config) -> list[dict[str, Any]]:
         except PluginFailure as exc:
             episodes = [unit.episodes[i] for i in batch]
             where = f"episode {episodes[0]}" if len(episodes) == 1 else f"episodes {episodes[0]}-{episodes[-1]}"
-            raise UnitFailure(f"{exc} in condition {unit.condition.id} (estimate {unit.estimate}, "
+            registered = unit.condition.world_model if exc.role == "world model" else unit.condition.decision
+            raise UnitFailure(f"{exc.named(registered)} in condition {unit.condition.id} (estimate {unit.estimate}, "
                               f"randomness {unit.randomness}, {where})") from exc.original
         elapsed = (time.perf_counter() - t0) / len(batch)
         for i, result in zip(batch, out):

@@ -55,6 +55,11 @@ class PluginFailure(RuntimeError):
         self.original = exc
         super().__init__(f"{role} {self.plugin!r} raised {type(exc).__name__}: {exc}")
 
+    def named(self, name: str) -> str:
+        """The message with the plug-in called ``name``: the name it was registered under, which a
+        subclass's inherited ``name`` attribute (``memory`` of a memory-only subclass) is not."""
+        return f"{self.role} {name!r} raised {type(self.original).__name__}: {self.original}"
+
 
 @dataclass
 class EpisodeResult:
