@@ -33,3 +33,20 @@ def test_a_raising_world_model_is_named_as_registered_not_by_its_parent_class(en
     (line,) = error_lines(res.stderr)
     assert "world model 'fragile' raised ValueError: fragile on purpose" in line, line
     assert "'memory'" not in line and "condition fragile+astar" in line
+
+
+def test_bench_skips_an_installed_plugin_that_fails_to_import_when_nobody_named_it(tmp_path):
+    """As compare does: a warning naming it, and the benchmark of every other planner to the end."""
+    site = make_plugin_dist(tmp_path / "site", "broken-dist", "broken_mod", "raise ImportError('needs libfoo')\n",
+                            {"prism_plan.planners": {"broken": "broken_mod:Planner"}})
+    out = tmp_path / "bench"
+    res = prism(["bench", "--profile", "quick", "--sizes", "10", "--worlds", "1", "--no-astar", "--out", str(out)],
+                tmp_path, site)
+    assert res.returncode == 0, res.stderr
+    assert "warning: skipping planner 'broken'" in res.stderr and "needs libfoo" in res.stderr
+    benched = {r["planner"] for r in json.loads((out / "bench.json").read_text())["planners"]}
+    assert "broken" not in benched and {"astar", "dstar-lite"} <= benched
+    assert "page:" in res.stdout  # the output ran to its end
+    res = prism(["bench", "--sizes", "10", "--worlds", "1", "--no-astar", "--planners", "astar,broken",
+                 "--out", str(tmp_path / "named")], tmp_path, site)
+    assert res.returncode == 2 and "needs libfoo" in res.stderr  # named, it must load

@@ -194,10 +194,13 @@ def command(out_dir: Path, planner_names: str | None, sizes: str, worlds_text: s
     from jinja2 import Environment
 
     from prism_plan import bench, registry
+    from prism_plan.commands.compare import _names
     from prism_plan.config import load_config
 
     config = load_config(profile, config_path)
-    names = registry.names("planner")
+    # Without --planners, every planner that loads (as compare takes them): one that fails is skipped,
+    # with a warning; a named planner must load.
+    names = _names("--planners", None, "planner") if not planner_names else []
     if planner_names:
         names = [n.strip() for n in planner_names.split(",") if n.strip()]
         for n in names:
