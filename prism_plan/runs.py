@@ -109,6 +109,47 @@ def update_run_info(run_dir: Path, update: Callable[[dict[str, Any]], dict[str, 
     return info
 
 
+def session_intervals(previous: dict[str, Any]) -> list[list[float]]:
+    """The [start, end] of every session run.json holds (one from its totals, for a file from before
+    intervals were kept)."""
+    intervals = previous.get("intervals")
+    if intervals is None and previous:
+        start = previous.get("started", 0.0)
+        intervals = [[start, start + previous.get("wall_time_s", 0.0)]]
+    return [list(iv) for iv in intervals or []]
+
+
+def begin_session(run_dir: Path, started: float) -> dict[str, Any]:
+    """Record a session in run.json as it starts: counted, with an interval that
+    :func:`end_session` closes; a session stopped by Ctrl-C or killed is not forgotten."""
+
+    def add(previous: dict[str, Any]) -> dict[str, Any]:
+        intervals = session_intervals(previous) + [[started, started]]
+        return {**previous, "started": min(previous.get("started", started), started),
+                "finished": max(previous.get("finished", started), started),
+                "wall_time_s": covered_seconds(intervals), "intervals": intervals,
+                "sessions": previous.get("sessions", 0) + 1}
+
+    return update_run_info(run_dir, add)
+
+
+def end_session(previous: dict[str, Any], started: float, finished: float) -> dict[str, Any]:
+    """run.json's session fields with the session begun at ``started`` closed at ``finished``."""
+    intervals = session_intervals(previous)
+    opened = next((iv for iv in intervals if iv == [started, started]), None)
+    if opened is None:  # not begun here (a run.json written meanwhile by older code): count it now
+        intervals.append([started, finished])
+        sessions = previous.get("sessions", 0) + 1
+    else:
+        opened[1] = finished
+        sessions = previous.get("sessions", 0)
+    return {"started": min(previous.get("started", started), started),
+            "finished": max(previous.get("finished", finished), finished),
+            # Wall time during which at least one session ran: sessions run side by side
+            # (stages of one run in parallel) overlap and count once.
+            "wall_time_s": covered_seconds(intervals), "intervals": intervals, "sessions": sessions}
+
+
 def environment_info() -> dict[str, Any]:
     versions = {}
     for dist in ("prism-plan", "numpy", "scipy", "torch", "ompl", "matplotlib", "jinja2", "safetensors"):

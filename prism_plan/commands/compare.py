@@ -28,7 +28,8 @@ from prism_plan.interfaces import hook
 from prism_plan.maps import source as world_source
 from prism_plan.metrics import format_mean_sd
 from prism_plan.runs import (
-    covered_seconds,
+    begin_session,
+    end_session,
     environment_info,
     open_run,
     update_run_info,
@@ -149,6 +150,25 @@ def command(world_models: str | None, planners: str | None, policies: str | None
 
     store = open_run(out, config)
     started = time.time()
+    per_condition: dict[str, float] = {}
+    command_line = _reproduce_command(world_models, planners, policies, no_dqn, out, seed, profile,
+                                      config_file, engine)
+
+    def record(previous: dict) -> dict:
+        cond = previous.get("condition_worker_seconds", {})
+        for k, v in per_condition.items():
+            cond[k] = cond.get(k, 0.0) + v
+        return {
+            "command": command_line,
+            "profile": profile,
+            **end_session(previous, started, time.time()),
+            "workers": workers,
+            "engine": config.harness.engine,
+            "executor": executor,
+            "condition_worker_seconds": cond,
+            "environment": environment_info(),
+        }
+
     try:
         world_source.check_run_files(store, config, out)  # a MovingAI map or .scen edited since: refused
         for c in conditions:
@@ -173,7 +193,6 @@ def command(world_models: str | None, planners: str | None, policies: str | None
             click.echo(f"estimated time: {_duration(estimate_seconds(units, config, workers))} "
                        f"(from a {PILOT_EPISODES}-episode pilot per condition and level, plus worker start-up; the bar's ETA follows the real "
                        "run); Ctrl-C keeps what is done and the same command resumes", err=True)
-        per_condition: dict[str, float] = {}
         with tqdm(total=total, unit="ep", desc="compare", dynamic_ncols=True, file=sys.stderr,
                   disable=total == 0) as bar:
             def on_rows(unit, rows):
@@ -183,42 +202,16 @@ def command(world_models: str | None, planners: str | None, policies: str | None
                 bar.set_postfix_str(unit.condition.id, refresh=False)
                 bar.update(len(rows))
 
+            begin_session(out, started)  # recorded as it starts, closed as it ends (finished or not)
             try:
                 execute(units, config, workers, on_rows, executor=executor, ray_address=ray_address)
-            except KeyboardInterrupt:
-                raise Interrupted(f"finished episodes are saved in {out}; rerun the same command to resume") \
-                    from None
+            except BaseException as exc:
+                update_run_info(out, record)  # an interrupted or failed session keeps its time
+                if isinstance(exc, KeyboardInterrupt):
+                    raise Interrupted(f"finished episodes are saved in {out}; rerun the same command to "
+                                      "resume") from None
+                raise
         summary = write_summary(store, out, config)
-        finished = time.time()
-        command_line = _reproduce_command(world_models, planners, policies, no_dqn, out, seed, profile,
-                                          config_file, engine)
-
-        def record(previous: dict) -> dict:
-            cond = previous.get("condition_worker_seconds", {})
-            for k, v in per_condition.items():
-                cond[k] = cond.get(k, 0.0) + v
-            intervals = previous.get("intervals")
-            if intervals is None and previous:  # a run.json from before intervals were kept
-                start = previous.get("started", started)
-                intervals = [[start, start + previous.get("wall_time_s", 0.0)]]
-            intervals = (intervals or []) + [[started, finished]]
-            return {
-                "command": command_line,
-                "profile": profile,
-                "started": min(previous.get("started", started), started),
-                "finished": max(previous.get("finished", finished), finished),
-                # Wall time during which at least one session ran: sessions run side by side
-                # (stages of one run in parallel) overlap and count once.
-                "wall_time_s": covered_seconds(intervals),
-                "intervals": intervals,
-                "sessions": previous.get("sessions", 0) + 1,
-                "workers": workers,
-                "engine": config.harness.engine,
-                "executor": executor,
-                "condition_worker_seconds": cond,
-                "environment": environment_info(),
-            }
-
         update_run_info(out, record)
     finally:
         store.close()
