@@ -6,6 +6,12 @@ and interruptible waits; a C extension that holds the interpreter for the
 whole call is interrupted only when it returns, and is then recorded as over
 budget all the same.  Signals reach only the main thread, so elsewhere (a
 thread pool) the limit is checked after the call, as before.
+
+The deadline cannot be lost: after the first alarm the timer repeats every
+:data:`REPEAT_S` until the block ends.  An exception raised where Python
+cannot deliver it (a weakref callback or ``__del__``: "Exception ignored") or
+caught by the plug-in itself is followed by another, so a planner that hangs
+after losing one alarm is still stopped, not only noticed once it returns.
 """
 
 from __future__ import annotations
@@ -22,6 +28,8 @@ class TimeLimitExceeded(Exception):
 
 
 _armed = False
+#: Seconds between the repeats of an alarm that fired while the block still runs.
+REPEAT_S = 0.05
 
 
 def _on_alarm(signum: int, frame: object) -> None:
@@ -47,7 +55,7 @@ def time_limit(seconds: float) -> Iterator[None]:
             yield
             return
     _armed = True
-    signal.setitimer(signal.ITIMER_REAL, seconds)
+    signal.setitimer(signal.ITIMER_REAL, seconds, REPEAT_S)
     try:
         yield
     finally:
