@@ -22,6 +22,7 @@ from safetensors.torch import load as st_load
 from safetensors.torch import save as st_save
 
 from planners.dqn.network import INPUTS, QNetwork
+from prism_plan.errors import interrupted
 from prism_plan.files import CheckpointError as _CoreCheckpointError
 from prism_plan.files import atomic_write_bytes
 from prism_plan.files import read_sidecar as _read_sidecar
@@ -80,6 +81,8 @@ def load_checkpoint(path: str | Path) -> tuple[QNetwork, dict[str, Any]]:
     try:
         tensors = st_load(blob)
     except (SafetensorError, ValueError, RuntimeError) as exc:
+        if interrupted(exc):  # Ctrl-C that torch swallowed mid-load: not a corrupt file
+            raise KeyboardInterrupt from None
         raise CheckpointError(f"DQN checkpoint {str(path)!r} is not a readable safetensors file: {exc}") from None
     size = meta.get("size", 10)
     if not isinstance(size, int) or size < 1:

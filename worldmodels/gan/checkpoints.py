@@ -23,6 +23,7 @@ import torch
 from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
+from prism_plan.errors import interrupted
 from prism_plan.files import CheckpointError as _CoreCheckpointError
 from prism_plan.files import atomic_write, package_version, read_sidecar
 from prism_plan.files import write_json as _write_json
@@ -56,6 +57,8 @@ def read_tensors(path: Path) -> dict[str, torch.Tensor]:
     try:
         return load_file(str(path))
     except (SafetensorError, OSError, ValueError, RuntimeError) as exc:
+        if interrupted(exc):  # Ctrl-C that torch swallowed mid-load: not a corrupt file
+            raise KeyboardInterrupt from None
         raise CheckpointError(f"checkpoint file {str(path)!r} is corrupt or not a safetensors file: {exc}") from None
 
 

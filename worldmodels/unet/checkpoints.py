@@ -19,6 +19,7 @@ from safetensors import SafetensorError
 from safetensors.torch import load as st_load
 from safetensors.torch import save as st_save
 
+from prism_plan.errors import interrupted
 from prism_plan.files import CheckpointError as _CoreCheckpointError
 from prism_plan.files import atomic_write_bytes, package_version, read_sidecar, write_json
 from worldmodels.unet.network import UNet
@@ -74,6 +75,8 @@ def load_checkpoint(path: str | Path, in_channels: int | None = None) -> tuple[U
         net = UNet(int(meta["in_channels"]), int(meta["width"]), int(meta["depth"]))
         net.load_state_dict(tensors)
     except (SafetensorError, KeyError, TypeError, ValueError, RuntimeError) as exc:
+        if interrupted(exc):  # Ctrl-C that torch swallowed mid-load: not a corrupt file
+            raise KeyboardInterrupt from None
         raise CheckpointError(f"U-Net checkpoint {str(path)!r} does not fit its sidecar's network: {exc}") from None
     return net.eval(), meta, sha
 
