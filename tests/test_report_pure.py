@@ -50,17 +50,17 @@ def test_two_reports_of_one_folder_differ_only_in_the_generated_line(run_dir):
     assert first_figs == second_figs and any(n.startswith("episodes-") for n in first_figs)
 
 
-def test_every_drawn_episode_is_replayed_on_one_torch_thread(run_dir, monkeypatch, tmp_path):
+def test_every_drawn_episode_is_recomputed_on_one_torch_thread(run_dir, monkeypatch, tmp_path):
     import torch
 
     seen = []
-    real = episodes.replay
+    real = episodes.retrace
 
     def spy(*args, **kwargs):
         seen.append(torch.get_num_threads())
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(episodes, "replay", spy)
+    monkeypatch.setattr(episodes, "retrace", spy)
     before = torch.get_num_threads()
     torch.set_num_threads(3)
     try:
@@ -147,7 +147,7 @@ def test_the_page_says_what_its_profile_measures_and_how_noisy_it_is(run_dir):
     assert f"\n{statistics.median(se):.1f} all-episode steps for the median condition" in page
 
 
-def test_an_episode_whose_replay_differs_draws_only_what_was_stored(run_dir, tmp_path):
+def test_an_episode_whose_path_does_not_fit_its_world_draws_only_what_was_stored(run_dir, tmp_path):
     import json
 
     published = tmp_path / run_dir.name
@@ -155,9 +155,10 @@ def test_an_episode_whose_replay_differs_draws_only_what_was_stored(run_dir, tmp
     (published / "results.sqlite").unlink()
     stored = json.loads((published / EXAMPLES_NAME).read_text())
     first = stored["episodes"][0]
-    first["path"] = first["path"][:1] + first["path"][:1] + first["path"][1:]  # not what the replay gives
+    (r, c), rest = first["path"][0], first["path"][1:]
+    first["path"] = [[r, c], [r + 2, c], *rest]  # two cells in one step: no legal move
     (published / EXAMPLES_NAME).write_text(json.dumps(stored))
     drawn, _ = episodes.example_episodes(load_run(published), tmp_path / "figures")
     notes = [e["note"] for d in drawn for e in d["episodes"]]
-    assert "differs from the stored one" in notes[0] and "not shown" in notes[0]
+    assert "does not fit the regenerated world" in notes[0] and "not shown" in notes[0]
     assert not any(notes[1:])

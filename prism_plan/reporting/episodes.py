@@ -1,13 +1,14 @@
 """Example episodes drawn as pictures: true map, memory, hypothesis, path taken.
 
-Episodes are re-run from their stored seeds with :func:`prism_plan.harness.replay`
-to recover the final memory and world-model hypothesis (the database keeps only
-the path).  Every drawn episode is replayed, on one torch thread, with no
-wall-clock budget: which panels appear never depends on the machine's load, so
-one run folder always gives the same pictures.  An episode whose plug-in is no
-longer installed (or fails) is still drawn from its stored path on the
-regenerated true world, with a note.  The drawn episodes are written to
-examples.json, so a published folder without its database draws the same ones.
+The database keeps the path; the final memory and world-model hypothesis are
+recomputed along it (:func:`prism_plan.reporting.retrace.retrace`: sensing and
+the world model re-run cell by cell, on one torch thread).  No planner is
+called, so a planner that never returns cannot hang the report, and which
+panels appear never depends on the machine's load: one run folder always gives
+the same pictures.  An episode whose world model is no longer installed (or
+fails) is still drawn from its stored path on the regenerated true world, with
+a note.  The drawn episodes are written to examples.json, so a published folder
+without its database draws the same ones.
 """
 
 from __future__ import annotations
@@ -15,7 +16,6 @@ from __future__ import annotations
 import json
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -26,10 +26,11 @@ from matplotlib.colors import LinearSegmentedColormap, Normalize, to_rgb
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from prism_plan.harness import Condition, replay
+from prism_plan.harness import Condition
 from prism_plan.maps import source as world_source
 from prism_plan.reporting.data import EXAMPLES_NAME, RunData, episode_path
 from prism_plan.reporting.figures import DPI, save
+from prism_plan.reporting.retrace import retrace
 from prism_plan.runs import atomic_write_text
 from prism_plan.seeds import rng
 from prism_plan.tiles import EMPTY, GOAL, SLIPPERY, UNKNOWN, WALL
@@ -100,24 +101,16 @@ def one_torch_thread() -> Iterator[None]:
 
 
 def _replay(run: RunData, cond: dict[str, Any], row: dict[str, Any], path: list) -> tuple[Any, Any, Any, str]:
-    """(world, memory, hypothesis, note): the episode re-run from its seeds, else its world alone."""
-    world, memory, hypothesis, note = None, None, None, ""
-    # No planner time limit in a replay: a call slowed by the machine's load must not turn into an
-    # "over budget" fallback, or the pictures would depend on the load.
-    config = replace(run.config, navigation=replace(run.config.navigation, planner_time_limit_s=1e6))
+    """(world, memory, hypothesis, note): the end state recomputed along the stored path, else the world alone."""
+    world, memory, hypothesis, note = None, None, None, "" if path else "no stored path"
     try:
-        world, result = replay(config, _condition(cond), row["estimate"], row["randomness"], row["episode"])
-        memory, hypothesis = result.last_memory, result.last_hypothesis
-        if path and [list(p) for p in result.path] != [list(p) for p in path]:
-            # The replay is another episode: its end state would not belong to the stored path.
-            memory = hypothesis = None
-            note = ("the replay's path differs from the stored one (the plug-in's code or random draws changed "
-                    "since the run), so memory and hypothesis are not shown; stored path drawn")
-        elif not path:
-            path[:] = [list(p) for p in result.path]
+        if path:
+            got = retrace(run.config, _condition(cond), row["estimate"], row["randomness"], row["episode"],
+                          path)
+            world, memory, hypothesis, note = got.world, got.memory, got.hypothesis, got.note
     except Exception as exc:  # noqa: BLE001 - a plug-in may be gone or broken; still draw
         first = str(exc).splitlines()[0] if str(exc) else ""
-        note = f"not replayed ({type(exc).__name__}: {first})"
+        note = f"not recomputed ({type(exc).__name__}: {first})"
     if world is None and world_source.is_fixed_map(run.config):
         world = world_source.episode_world(run.config, row["randomness"], row["episode"])
     if world is None:
