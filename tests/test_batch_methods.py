@@ -8,6 +8,8 @@ numpy noise; batch entries against single calls; DQN batched actions against
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import torch
@@ -131,7 +133,7 @@ def _random_states(n: int, seed: int) -> tuple[list[np.ndarray], list[View]]:
     for _ in range(n):
         v = _random_view(rng, goal=bool(rng.integers(2)), lidar=False)
         maps.append(np.where(rng.random((10, 10)) < 0.5, v.memory, rng.integers(0, 4, (10, 10))))
-        views.append(v)
+        views.append(dataclasses.replace(v, step=1))  # mid-episode: step 0 starts a fresh DQN cache
     return maps, views
 
 

@@ -15,10 +15,13 @@ Estimate ``e`` (0-based) loads checkpoint ``e + 1``.  Actions are greedy
 rounds differently from a single one (by ~1e-7 of the Q-values, measured), which
 can flip an argmax only between near-equal Q-values, so a state whose best
 Q-value leads the runner-up by no more than :data:`TIE_MARGIN` (relative) is
-settled by the single-state forward ``act`` runs.  A process-wide cache maps a
-state to its greedy action (a stuck agent revisits the same states); it holds
-only such settled actions, so a row never depends on which episodes (of its
-unit, or of an earlier unit in the process) met a state first.
+settled by the single-state forward ``act`` runs.  A cache maps a state to its
+greedy action (a stuck agent revisits the same states); it holds only such
+settled actions, and it lives for one unit: a call that sees an episode's first
+step (``view.step == 0``: all of a lockstep unit's episodes start together, a
+sequential episode alone) starts it afresh.  A row's actions are then computed
+within its own unit, never served from states that an earlier unit of the
+worker process met first.
 """
 
 from __future__ import annotations
@@ -74,7 +77,7 @@ class DQNPolicy:
         self.provenance = checkpoint_provenance(
             path, f"DQN ({self.checkpoint_input} input)", sha256=self.meta.get("weights_sha256"),
             episodes_done=self.meta.get("episodes_done")) if path is not None else {}
-        # A stuck greedy agent revisits identical states; their Q-values are cached (exact).
+        # A stuck greedy agent revisits identical states; their actions are cached (exact), per unit.
         self._cache: OrderedDict[bytes, int] = OrderedDict()
         self._cache_size = cache_size
 
@@ -153,7 +156,13 @@ class DQNPolicy:
         if len(self._cache) > self._cache_size:
             self._cache.popitem(last=False)
 
+    def _new_unit(self, views: Sequence[View]) -> None:
+        """Forget the cache when episodes start (see the module doc)."""
+        if any(v.step == 0 for v in views):
+            self._cache.clear()
+
     def act(self, hypothesis: np.ndarray, view: View) -> int:
+        self._new_unit((view,))
         tiles, key = self._key(hypothesis, view)
         action = self._cache.get(key)
         if action is None:
@@ -172,6 +181,7 @@ class DQNPolicy:
             raise ValueError(f"act_batch: {len(hypotheses)} maps but {len(views)} views")
         if not hypotheses:
             return []
+        self._new_unit(views)
         states, keys = self._keys(hypotheses, views)
         cache = self._cache
         actions: list[int | None] = [cache.get(key) for key in keys]
