@@ -185,6 +185,7 @@ def benchmark(out: str | Path = "runs/bench", *, planners: str | Sequence[str] |
     from prism_plan.runs import bench
     from prism_plan.contracts import registry
     from prism_plan.runs.config import load_config
+    from prism_plan.api.parts import select_names
 
     echo = click.echo if progress else (lambda *args, **kwargs: None)
     planner_names, worlds_text, config_path, with_astar = planners, worlds, config, astar
@@ -192,7 +193,9 @@ def benchmark(out: str | Path = "runs/bench", *, planners: str | Sequence[str] |
     scen_path = Path(scen) if scen is not None else None
     scenario_count, out_dir = scenarios, Path(out)
     config = load_config(profile, config_path)
-    names = registry.names("planner")
+    # Without --planners, every planner that loads (as compare takes them): one that fails is skipped,
+    # with a warning; a named planner must load.
+    names = select_names("--planners", None, "planner") if not planner_names else []
     if planner_names:
         items = planner_names.split(",") if isinstance(planner_names, str) else list(planner_names)
         names = [n.strip() for n in items if n.strip()]

@@ -229,7 +229,8 @@ def _run(out: Path, cfg: Any, conditions: Sequence[Any], workers: int, ray_addre
     from prism_plan.runs.harness import check_provenance, discard_stale, pending_units
     from prism_plan.runs import worlds as world_source
     from prism_plan.runs.folder import (
-        covered_seconds,
+        begin_session,
+        end_session,
         environment_info,
         open_run,
         update_run_info,
@@ -264,6 +265,20 @@ def _run(out: Path, cfg: Any, conditions: Sequence[Any], workers: int, ray_addre
                  f"(from a {PILOT_EPISODES}-episode pilot per condition and level, plus worker start-up; the bar's ETA follows the real "
                  "run); Ctrl-C keeps what is done and the same command resumes")
         per_condition: dict[str, float] = {}
+
+        def record(previous: dict[str, Any]) -> dict[str, Any]:
+            cond = previous.get("condition_worker_seconds", {})
+            for k, v in per_condition.items():
+                cond[k] = cond.get(k, 0.0) + v
+            return head(previous, {
+                **end_session(previous, started, time.time()),
+                "workers": workers,
+                "engine": cfg.harness.engine,
+                "executor": executor,
+                "condition_worker_seconds": cond,
+                "environment": environment_info(),
+            })
+
         with tqdm(total=total, unit="ep", desc="compare", dynamic_ncols=True, file=sys.stderr,
                   disable=total == 0 or not progress) as bar:
             def on_rows(unit: Any, rows: list[dict[str, Any]]) -> None:
@@ -273,38 +288,16 @@ def _run(out: Path, cfg: Any, conditions: Sequence[Any], workers: int, ray_addre
                 bar.set_postfix_str(unit.condition.id, refresh=False)
                 bar.update(len(rows))
 
+            begin_session(out, started)  # recorded as it starts, closed as it ends (finished or not)
             try:
                 execute(units, cfg, workers, on_rows, ray_address=ray_address)
-            except KeyboardInterrupt:
-                raise Interrupted(f"finished episodes are saved in {out}; rerun the same command to resume") \
-                    from None
+            except BaseException as exc:
+                update_run_info(out, record)  # an interrupted or failed session keeps its time
+                if isinstance(exc, KeyboardInterrupt):
+                    raise Interrupted(f"finished episodes are saved in {out}; rerun the same command to "
+                                      "resume") from None
+                raise
         summary = write_summary(store, out, cfg)
-        finished = time.time()
-
-        def record(previous: dict[str, Any]) -> dict[str, Any]:
-            cond = previous.get("condition_worker_seconds", {})
-            for k, v in per_condition.items():
-                cond[k] = cond.get(k, 0.0) + v
-            intervals = previous.get("intervals")
-            if intervals is None and previous:  # a run.json from before intervals were kept
-                start = previous.get("started", started)
-                intervals = [[start, start + previous.get("wall_time_s", 0.0)]]
-            intervals = (intervals or []) + [[started, finished]]
-            return head(previous, {
-                "started": min(previous.get("started", started), started),
-                "finished": max(previous.get("finished", finished), finished),
-                # Wall time during which at least one session ran: sessions run side by side
-                # (stages of one run in parallel) overlap and count once.
-                "wall_time_s": covered_seconds(intervals),
-                "intervals": intervals,
-                "sessions": previous.get("sessions", 0) + 1,
-                "workers": workers,
-                "engine": cfg.harness.engine,
-                "executor": executor,
-                "condition_worker_seconds": cond,
-                "environment": environment_info(),
-            })
-
         update_run_info(out, record)
     finally:
         store.close()
