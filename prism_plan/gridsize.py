@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 
 from prism_plan import registry
 from prism_plan.interfaces import hook
+from prism_plan.sealing import seal
 
 if TYPE_CHECKING:
     from prism_plan.config import Config
@@ -27,4 +28,4 @@ if TYPE_CHECKING:
 def supports(kind: str, name: str, config: Config, height: int, width: int) -> bool:
     """Whether plug-in ``name`` of registry ``kind`` runs on ``height`` x ``width`` grids."""
     check = hook(registry.load(kind, name), "supports_size")
-    return True if check is None else bool(check(config, height, width))
+    return True if check is None else bool(check(seal(config), height, width))  # no protocol seed

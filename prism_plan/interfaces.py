@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 import numpy as np
 
 from prism_plan.paths import Path
+from prism_plan.sealing import seal
 from prism_plan.tiles import Cell, TraversalCosts
 
 if TYPE_CHECKING:
@@ -32,11 +33,19 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class PluginContext:
-    """What a plug-in may use when it is built for one estimate of a run."""
+    """What a plug-in may use when it is built for one estimate of a run.
+
+    ``config`` is the run's configuration with ``protocol.seed`` hidden
+    (:func:`prism_plan.sealing.seal`): with the base seed a plug-in could regenerate
+    every evaluation world.
+    """
 
     config: Config
     #: 0-based estimate index: learned models load checkpoint ``estimate + 1``.
     estimate: int = 0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "config", seal(self.config))
 
 
 @dataclass(frozen=True)

@@ -275,6 +275,14 @@ class Episode:
             goal = first_goal if count == 1 else None
             nxt = self._planned_move(combined, goal)
             if nxt is not None and self._blocked(nxt):
+                if self.sensors.noise_sd > 0.0:
+                    # A wall the noisy map called free: the agent walks into it (a bump, the step
+                    # counts), as the explorer's move does.  Falling back for free would use the
+                    # true world the agent never knew (issue 21).
+                    self.result.planned_steps += 1
+                    self.result.bumps += 1
+                    self._move(self.pos)
+                    return
                 self.result.count(outcomes.Key.MOVE_INTO_WALL)
                 nxt = None  # "the planned movement cannot be executed"
         if nxt is None:

@@ -255,8 +255,7 @@ def test_generated_worlds_are_kept_read_only_per_process_and_are_the_protocol_ca
     from prism_plan.worlds import protocol_world
 
     # An empty cache: earlier tests of the process (test_executors.py's units) fill it.
-    monkeypatch.setattr(source, "_generated", {})
-    monkeypatch.setattr(source, "_generated_cells", 0)
+    source.forget_generated_worlds()
     config = load_config("paper")
     first = source.episode_world(config, 0.5, 3)
     assert source.episode_world(config, 0.5, 3) is first  # kept: later units do not regenerate it
@@ -268,5 +267,9 @@ def test_generated_worlds_are_kept_read_only_per_process_and_are_the_protocol_ca
     # Past the cell budget the kept worlds are dropped, and the next ones kept again.
     monkeypatch.setattr(source, "WORLD_CACHE_CELLS", 250)
     worlds = [source.episode_world(config, 0.25, e) for e in range(5)]
-    assert source._generated_cells <= 250
+    assert source.generated_cells() <= 250
     assert source.episode_world(config, 0.25, 4) is worlds[4]
+    # No module attribute holds the kept worlds (a plug-in could read the world it plays).
+    held = [name for name, value in vars(source).items()
+            if isinstance(value, dict) and any(v is worlds[4] for v in value.values())]
+    assert held == []

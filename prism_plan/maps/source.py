@@ -196,8 +196,45 @@ def unit_size(config: Any) -> int:
 #: Generated worlds a process keeps, counted in cells: every condition and estimate of a run plays
 #: the same cases, which a 39-condition paper run would otherwise generate 195 times each.
 WORLD_CACHE_CELLS = 4_000_000
-_generated: dict[tuple, World] = {}
-_generated_cells = 0
+
+
+def _world_keeper():
+    """The process's kept generated worlds, held in a closure (issue 21: no plug-in door).
+
+    A module-level dict of true worlds was a door: any plug-in could import this module and
+    read the world it was playing (and every later unit's).  Only :func:`episode_world` reads
+    the kept worlds; the module exposes how many cells are kept and a way to drop them.  A
+    plug-in runs in the agent's process, so deliberate introspection (frames, ``gc``) still
+    reaches any object; :func:`prism_plan.testing.check_no_peeking` is the behavioural guard.
+    """
+    kept: dict[tuple, World] = {}
+    cells = 0
+
+    def keep(key: tuple, make: Any) -> World:
+        nonlocal cells
+        world = kept.get(key)
+        if world is None:
+            world = make()
+            world.tiles.flags.writeable = False
+            if cells + world.tiles.size > WORLD_CACHE_CELLS:
+                kept.clear()
+                cells = 0
+            kept[key] = world
+            cells += world.tiles.size
+        return world
+
+    def forget() -> None:
+        nonlocal cells
+        kept.clear()
+        cells = 0
+
+    def held() -> int:
+        return cells
+
+    return keep, forget, held
+
+
+_keep_world, forget_generated_worlds, generated_cells = _world_keeper()
 
 
 def episode_world(config: Any, level: float, episode: int) -> World:
@@ -207,18 +244,8 @@ def episode_world(config: Any, level: float, episode: int) -> World:
     :data:`WORLD_CACHE_CELLS` cells; they are the same worlds either way.
     """
     if not is_fixed_map(config):
-        global _generated_cells
         key = (float(level), episode, config.protocol.seed, config.world)
-        world = _generated.get(key)
-        if world is None:
-            world = protocol_world(level, episode, config.protocol.seed, config.world)
-            world.tiles.flags.writeable = False
-            if _generated_cells + world.tiles.size > WORLD_CACHE_CELLS:
-                _generated.clear()
-                _generated_cells = 0
-            _generated[key] = world
-            _generated_cells += world.tiles.size
-        return world
+        return _keep_world(key, lambda: protocol_world(level, episode, config.protocol.seed, config.world))
     src = load(config)
     lv = src.levels[float(level)]
     sc = src.scenarios[lv.scenarios[episode]]
