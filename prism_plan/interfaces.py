@@ -162,6 +162,8 @@ HOOKS: dict[str, Any] = {
     "supports_size": None,        # classmethod(config, height, width) -> bool, read on the entry-point
                                   # class before it is built; False: refused on H x W grids (absent: any size)
     "world_sources": None,        # ("generated", ...) the [world] sources it runs on (None: any source)
+    "deterministic": True,        # the same seed gives the same output; False: it depends on wall-clock time
+                                  # or threads (OMPL's anytime planners); prism_plan.testing then tolerates it
     # world models
     "stochastic": False,          # redraw on a backtrack (the paper's resampling)
     "overlay_source": "memory",   # "observation": only the current view is evidence

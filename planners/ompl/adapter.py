@@ -89,6 +89,9 @@ class OMPLPlanner:
     #: False for FMT*, which is not anytime: it runs once to completion over a fixed
     #: sample set (its budget is ``fmt_samples``), capped by ``feasibility_time_s``.
     anytime: ClassVar[bool] = True
+    #: The ``deterministic`` hook: the same seed gives the same answers.  False for planners whose
+    #: answer depends on wall-clock rounds (anytime optimizing) or thread timing (PRM).
+    deterministic: ClassVar[bool] = True
 
     def __init__(self, config: OMPLConfig | None = None) -> None:
         self.config = config or OMPLConfig()
@@ -128,6 +131,23 @@ class OMPLPlanner:
         self._setup = self._planner = self._si = self._objective = self._validator = None
         self._shape = None
         self._needs_new_planner = True
+
+    #: The OMPL objects of a built setup: they do not pickle, and the next query rebuilds them.
+    _OMPL_OBJECTS: ClassVar[tuple[str, ...]] = ("_space", "_si", "_setup", "_planner", "_objective", "_validator",
+                                                "_grid", "_start", "_goal")
+
+    def __getstate__(self) -> dict:
+        """A picklable copy (worker processes): the OMPL objects are left out and rebuilt at its first query.
+
+        A query's answer depends only on its seed, the map and the settings, so the copy answers the same.
+        """
+        state = {k: v for k, v in self.__dict__.items() if k not in self._OMPL_OBJECTS}
+        state.update(_shape=None, _needs_new_planner=True)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        register_for_cleanup(self)
 
     def _build(self, h: int, w: int) -> None:
         space = ob.RealVectorStateSpace()

@@ -32,6 +32,7 @@ class PRM(OMPLPlanner):
 
     name = "ompl-prm"
     planner_class = og.PRM
+    deterministic = False  # its answer depends on thread timing, not only on the seed
     threaded = True
 
     def _configure(self, planner) -> None:
@@ -56,12 +57,14 @@ class BKPIECE1(OMPLPlanner):
 class RRTstar(OMPLPlanner):
     name = "ompl-rrtstar"
     planner_class = og.RRTstar
+    deterministic = False  # its answer depends on rounds of wall-clock time, not only on the seed
     optimizing = True
 
 
 class InformedRRTstar(OMPLPlanner):
     name = "ompl-informedrrtstar"
     planner_class = og.InformedRRTstar
+    deterministic = False  # its answer depends on rounds of wall-clock time, not only on the seed
     optimizing = True
 
 
@@ -74,6 +77,7 @@ class PRMstar(OMPLPlanner):
 
     name = "ompl-prmstar"
     planner_class = og.PRMstar
+    deterministic = False  # its answer depends on wall-clock rounds and a second thread, not only on the seed
     optimizing = True
     threaded = True
 
@@ -83,6 +87,7 @@ class BITstar(OMPLPlanner):
 
     name = "ompl-bitstar"
     planner_class = og.BITstar
+    deterministic = False  # its answer depends on rounds of wall-clock time, not only on the seed
     optimizing = True
 
     def _configure(self, planner) -> None:
