@@ -8,12 +8,13 @@ would be reported as one line and exit 2), and pytest shows it with its message.
 from __future__ import annotations
 
 import pickle
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 
 from prism_plan.config import Config, apply_overrides, load_config
+from prism_plan.contract_cases import render
 from prism_plan.interfaces import PluginContext, build_plugin, hook
 from prism_plan.sealing import seal
 
@@ -117,3 +118,9 @@ def equal(a: Any, b: Any) -> bool:
     return a == b
 
 
+def first_difference(cases: Sequence[Any], a: list, b: list) -> str:
+    for case, x, y in zip(cases, a, b):
+        if not equal(x, y):
+            shown = render(case.tiles, case.start, case.goal) if hasattr(case, "tiles") else str(case)
+            return f"{getattr(case, 'label', '')}\n{shown}\n  {x}\n  vs {y}"
+    return ""

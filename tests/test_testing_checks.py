@@ -22,7 +22,7 @@ from prism_plan.sensing import SensorConfig
 from prism_plan.settings import NavigationConfig
 from prism_plan.testing import ContractError, check_no_peeking, check_planner, check_world_model
 from prism_plan.tiles import EMPTY, GOAL, WALL, TraversalCosts
-from prism_plan.worlds import World
+from prism_plan.worlds import World, protocol_world
 
 
 def _true_world() -> World | None:
@@ -89,6 +89,45 @@ def test_plugins_see_no_protocol_seed():
 
     with pytest.raises(ContractError, match="builds.*protocol.seed is hidden from plug-ins"):
         check_world_model(Regenerating)
+
+
+class Regenerator(MemoryModel):
+    """Regenerates the evaluation worlds from the protocol seed and predicts the one it stands in."""
+
+    name = "regenerator"
+
+    def __init__(self, seed: int, world, levels) -> None:
+        self.base, self.world_cfg, self.levels, self.found = seed, world, levels, None
+
+    @classmethod
+    def from_context(cls, ctx):
+        return cls(ctx.config.protocol.seed, ctx.config.world, ctx.config.protocol.randomness_levels)
+
+    def for_episode(self, seed):
+        return type(self)(self.base, self.world_cfg, self.levels)
+
+    def predict(self, view, rng):
+        if self.found is None:
+            for level in self.levels:
+                for e in range(2):
+                    w = protocol_world(level, e, self.base, self.world_cfg)
+                    known = view.memory != -1
+                    if w.start == view.position and np.array_equal(w.tiles[known], view.memory[known]):
+                        self.found = w
+        if self.found is None:
+            return super().predict(view, rng)
+        return MapHypothesis(tiles=np.array(self.found.tiles, copy=True))
+
+
+def test_with_the_seed_door_open_check_no_peeking_catches_a_world_regenerator(monkeypatch):
+    from prism_plan import interfaces
+
+    with pytest.raises(ContractError, match="builds.*protocol.seed is hidden"):
+        check_no_peeking(Regenerator, kind="worldmodel")  # the door is closed: it cannot even be built
+    monkeypatch.setattr(interfaces, "seal", lambda config: config)  # open it again, as before issue 21
+    with pytest.raises(ContractError) as err:
+        check_no_peeking(Regenerator, kind="worldmodel")
+    assert err.value.rule == "no-peeking"
 
 
 # -- one broken rule each -------------------------------------------------------------------------------
