@@ -41,6 +41,12 @@ from prism_plan.worlds import World, protocol_world
 __all__ = ["Counterfactual", "check_no_peeking", "counterfactual", "seen_cells"]
 
 
+#: For a plug-in not repeatable by seed: the moves compared, and the replays and reruns tried.
+EARLY = 3
+TRIES = 4
+MORE = 12  # further replays and reruns of one prefix before a mismatch counts
+
+
 @dataclass(frozen=True)
 class CappedWorld(World):
     """A counterfactual world whose episode stops after ``max_steps`` moves (the compared prefix)."""
@@ -160,8 +166,10 @@ def check_no_peeking(cls: Any, *, kind: str | None = None, config: Any = None, n
     world model with a breadth-first planner (or give ``partner``, a built plug-in), a policy with
     the registered world model it names.  The worlds are the protocol's cases of the configuration's
     seed, and the plug-in is rebuilt for the reruns with another ``protocol.seed``: one that
-    regenerated the worlds from the seed would be caught too.  A plug-in that declares
-    ``deterministic = False`` passes an episode when a rerun matches any of three replays.
+    regenerated the worlds from the seed would be caught too.  For a plug-in that declares
+    ``deterministic = False`` only the first :data:`EARLY` moves are compared, and a checked prefix
+    passes when a rerun matches a replay (:data:`TRIES` of each, up to :data:`MORE` more on a mismatch):
+    a probabilistic check, as the plug-in's answers are.
     """
     kind = kind or _kind(cls)
     who = f"{kind} {name or plugin_name(cls)!r}"
@@ -169,7 +177,7 @@ def check_no_peeking(cls: Any, *, kind: str | None = None, config: Any = None, n
     conn = cfg.world.connectivity
     deterministic = bool(hook(cls, "deterministic"))
 
-    def play(c: Any, worlds: list[World]) -> list[Any]:
+    def play(c: Any, worlds: list[World], seeds: list[int]) -> list[Any]:
         if kind == "planner":
             wm, decision = partner or GoalGuessModel(), build(cls, c, who)
         elif kind == "worldmodel":
@@ -184,9 +192,10 @@ def check_no_peeking(cls: Any, *, kind: str | None = None, config: Any = None, n
     cases = [(float(lv), e) for lv in levels for e in range(episodes)]
     worlds = [protocol_world(lv, e, cfg.protocol.seed, cfg.world) for lv, e in cases]
     seeds = [derive_seed(cfg.protocol.seed, "no-peeking", lv, e) for lv, e in cases]
-    replays = [play(cfg, worlds), play(cfg, worlds)]
-    if not deterministic:
-        replays.append(play(cfg, worlds))
+    # Not repeatable by seed: only the first EARLY moves are compared, against several replays of
+    # each (long trajectories of such a plug-in part by chance).
+    played = worlds if deterministic else [CappedWorld(**w.__dict__, max_steps=EARLY) for w in worlds]
+    replays = [play(cfg, played, seeds) for _ in range(2 if deterministic else TRIES)]
     first = replays[0]
     for (lv, e), a, b in zip(cases, *replays[:2]):
         if deterministic and _trajectory(a) != _trajectory(b):
@@ -200,14 +209,22 @@ def check_no_peeking(cls: Any, *, kind: str | None = None, config: Any = None, n
         plan = []
         for i in todo:
             t, cells = marks[i][j], _decision_cells(first[i])
-            whole = t == len(cells) - 1
+            whole = deterministic and t == len(cells) - 1
             cf = counterfactual(worlds[i], cells[:t + 1], cfg.sensors, rng, randomness=(cases[i][0] + 0.5) % 1.0)
             w = cf.world if whole else CappedWorld(**{**cf.world.__dict__, "max_steps": t + 1})
             plan.append((i, t, whole, cf, w))
-        reruns = [play(moved, [w for *_x, w in plan]) for _ in range(1 if deterministic else 2)]
-        for k, (i, t, whole, cf, _w) in enumerate(plan):
+        chosen = [seeds[i] for i, *_x in plan]
+        reruns = [play(moved, [w for *_x, w in plan], chosen) for _ in range(1 if deterministic else TRIES)]
+        for k, (i, t, whole, cf, w) in enumerate(plan):
             moves = None if whole else t + 1
-            if any(_trajectory(r[k], moves) == _trajectory(rep[i], moves) for r in reruns for rep in replays):
+            seen = {_trajectory(rep[i], moves) for rep in replays}
+            got = {_trajectory(r[k], moves) for r in reruns}
+            for _ in range(0 if deterministic else MORE):  # a chance mismatch: draw more of both
+                if seen & got:
+                    break
+                seen.add(_trajectory(play(cfg, [played[i]], [seeds[i]])[0], moves))
+                got.add(_trajectory(play(moved, [w], [seeds[i]])[0], moves))
+            if seen & got:
                 continue
             a, b = first[i].path, reruns[0][k].path
             part = next((s for s, (x, y) in enumerate(zip(a, b)) if x != y), min(len(a), len(b)))

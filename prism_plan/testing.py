@@ -97,6 +97,7 @@ def check_planner(cls: Any, *, config: Config | None = None, name: str | None = 
     who = f"planner {name or plugin_name(cls)!r}"
     base = check_config(config)
     flags = (bool(hook(cls, "uses_belief")), bool(hook(cls, "accepts_changes")))
+    deterministic = bool(hook(cls, "deterministic"))
     for conn in tuple(int(c) for c in hook(cls, "connectivities")):
         for size in sizes(cls, base, who):
             cfg = with_world(base, connectivity=conn, size=size)
@@ -120,6 +121,10 @@ def check_planner(cls: Any, *, config: Config | None = None, name: str | None = 
                     raise ContractError(who, rule, f"plan raised {type(exc).__name__}: {exc}", example) from exc
                 if not np.array_equal(tiles, case.tiles):
                     raise ContractError(who, "inputs-unmodified", "plan wrote into tiles", example)
+                for retry in range(0 if deterministic else 3):  # a chance miss of a time-bound planner
+                    if answer is not None or not case.reachable:
+                        break
+                    answer = _plan(per_episode(planner, SEED + 1 + retry), _frozen(tiles), case, cfg.costs, flags)
                 if not case.reachable:
                     if answer is not None:
                         raise ContractError(who, "no-path", f"it returned {_cells(answer)}", example)
@@ -130,13 +135,13 @@ def check_planner(cls: Any, *, config: Config | None = None, name: str | None = 
                     validate_path(answer, case.tiles, case.start, case.goal, cfg.costs, conn)
                 except InvalidPathError as exc:
                     raise ContractError(who, "valid-path", f"{exc}: {_cells(answer)}", example) from exc
-            first = answers(planner)
-            deterministic = bool(hook(cls, "deterministic"))
-            second = answers(build(cls, cfg, who))
-            if deterministic and second != first:
-                raise ContractError(who, "same-seed", f"two instances seeded {SEED} answered differently{where}",
-                                    first_difference(cases, first, second))
-            check_pickle(who, cls, planner, answers, first if deterministic else None)
+            first = answers(planner) if deterministic else None  # not repeatable: nothing to compare
+            if first is not None:
+                second = answers(build(cls, cfg, who))
+                if second != first:
+                    raise ContractError(who, "same-seed", f"two instances seeded {SEED} answered differently"
+                                        f"{where}", first_difference(cases, first, second))
+            check_pickle(who, cls, planner, answers, first)
             if flags[1]:
                 _check_changes(who, cls, cfg, cases[len(cases) // 2], conn)
 

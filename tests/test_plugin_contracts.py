@@ -21,13 +21,9 @@ PLUGINS = [(kind, name) for kind in CHECKS for name in registry.names(kind)]
 #: Small budgets, per section, applied where the section exists (a plug-in's package may be absent).
 BUDGETS = {
     "navigation": {"max_steps": 30},
-    "ompl": {"optimizing_time_s": 0.001, "feasibility_time_s": 0.5},
+    "ompl": {"optimizing_time_s": 0.001},
     "posterior": {"walks": 256, "samples": 4},
 }
-
-
-#: PRM and PRM* wait on a second thread (about 0.1 s of wall-clock time a query, little CPU): fewer episodes.
-FEWER_EPISODES = {"ompl-prm", "ompl-prmstar"}
 
 
 def _config():
@@ -43,8 +39,7 @@ def test_registered_plugin_keeps_its_contract_and_does_not_peek(kind, name):
     cls = registry.load(kind, name)
     config = _config()
     CHECKS[kind](cls, config=config, name=name)
-    fewer = {"levels": (0.0, 1.0), "episodes": 1} if name in FEWER_EPISODES else {}
-    check_no_peeking(cls, kind=kind, config=config, name=name, **fewer)
+    check_no_peeking(cls, kind=kind, config=config, name=name)
 
 
 def test_every_kind_has_registered_plugins():
