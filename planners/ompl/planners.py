@@ -40,6 +40,7 @@ class PRM(OMPLPlanner):
     name = "ompl-prm"
     planner_class = og.PRM
     checks_per_ms = 75.0  # milestones per CPU ms
+    deterministic = False  # its answer depends on thread timing, not only on the seed
     threaded = True
 
     def _configure(self, planner) -> None:
@@ -68,6 +69,7 @@ class RRTstar(OMPLPlanner):
     name = "ompl-rrtstar"
     planner_class = og.RRTstar
     checks_per_ms = 35.0
+    deterministic = False  # its answer depends on rounds of wall-clock time, not only on the seed
     optimizing = True
 
 
@@ -75,6 +77,7 @@ class InformedRRTstar(OMPLPlanner):
     name = "ompl-informedrrtstar"
     planner_class = og.InformedRRTstar
     checks_per_ms = 35.0  # not measured (not registered): RRT*'s
+    deterministic = False  # its answer depends on rounds of wall-clock time, not only on the seed
     optimizing = True
 
 
@@ -88,6 +91,7 @@ class PRMstar(OMPLPlanner):
     name = "ompl-prmstar"
     planner_class = og.PRMstar
     checks_per_ms = 16.0  # milestones per CPU ms
+    deterministic = False  # its answer depends on wall-clock rounds and a second thread, not only on the seed
     optimizing = True
     threaded = True
 
@@ -98,6 +102,7 @@ class BITstar(OMPLPlanner):
     name = "ompl-bitstar"
     planner_class = og.BITstar
     checks_per_ms = 9.0
+    deterministic = False  # its answer depends on rounds of wall-clock time, not only on the seed
     optimizing = True
 
     def _configure(self, planner) -> None:

@@ -26,6 +26,7 @@ import numpy as np
 from prism_plan.core.hypothesis import MapHypothesis, View
 from prism_plan.core.paths import Path
 from prism_plan.core.tiles import Cell, TraversalCosts
+from prism_plan.contracts.sealing import seal
 
 if TYPE_CHECKING:
     from prism_plan.runs.config import Config
@@ -33,11 +34,19 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class PluginContext:
-    """What a plug-in may use when it is built for one estimate of a run."""
+    """What a plug-in may use when it is built for one estimate of a run.
+
+    ``config`` is the run's configuration with ``protocol.seed`` hidden
+    (:func:`prism_plan.contracts.sealing.seal`): with the base seed a plug-in could regenerate
+    every evaluation world.
+    """
 
     config: Config
     #: 0-based estimate index: learned models load checkpoint ``estimate + 1``.
     estimate: int = 0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "config", seal(self.config))
 
 
 @runtime_checkable
@@ -115,6 +124,8 @@ HOOKS: dict[str, Any] = {
     "supports_size": None,        # classmethod(config, height, width) -> bool, read on the entry-point
                                   # class before it is built; False: refused on H x W grids (absent: any size)
     "world_sources": None,        # ("generated", ...) the [world] sources it runs on (None: any source)
+    "deterministic": True,        # the same seed gives the same output; False: it depends on wall-clock time
+                                  # or threads (OMPL's anytime planners); prism_plan.testing then tolerates it
     # world models
     "stochastic": False,          # redraw on a backtrack (the paper's resampling)
     "overlay_source": "memory",   # "observation": only the current view is evidence
