@@ -69,3 +69,24 @@ def test_rng_is_numpy_default_rng_of_the_seed():
     a, b = rng(12345), np.random.default_rng(12345)
     assert isinstance(a, np.random.Generator)
     assert np.array_equal(a.integers(0, 1 << 30, 8), b.integers(0, 1 << 30, 8))
+
+
+@pytest.mark.parametrize("text, expected", [("1-5", [1, 2, 3, 4, 5]), ("1,3,5", [1, 3, 5]), ("2-3,7", [2, 3, 7]),
+                                            (" 4 ", [4]), ("5-5", [5]), ("3,1", [3, 1])],
+                         ids=["range", "list", "range-and-list", "spaces", "one-wide-range", "order-kept"])
+def test_parse_seeds_lists_checkpoint_numbers_in_order(text, expected) -> None:
+    from prism_plan.core.seeds import parse_seeds
+
+    assert parse_seeds(text) == expected
+
+
+@pytest.mark.parametrize("text, says", [("0", "positive"), ("", "positive"), ("3-1", "ranges"), ("a", "ranges"),
+                                        ("1,1", "listed twice"), ("1-2,2", "listed twice"), ("-1", "ranges")],
+                         ids=["zero", "empty", "backwards", "word", "twice", "overlap", "negative"])
+def test_parse_seeds_refuses_with_the_option_named(text, says) -> None:
+    from prism_plan.core.seeds import parse_seeds
+    from prism_plan.errors import UserError
+
+    with pytest.raises(UserError, match=says) as err:
+        parse_seeds(text, "--checkpoints")
+    assert str(err.value).startswith(f"--checkpoints {text!r}")
