@@ -75,3 +75,17 @@ def test_tune_on_the_papers_generator_plays_other_worlds_and_test_the_papers() -
     tune = world_source(load_config("smoke", overrides={"protocol": {"split": "tune"}})).world(0.25, 3)
     assert np.array_equal(test.tiles, protocol_world(0.25, 3, 0).tiles)
     assert not np.array_equal(test.tiles, tune.tiles)
+
+
+def test_every_built_in_source_is_registered_under_its_kind() -> None:
+    """The entry points in pyproject.toml name each WorldSource class of the core by its ``kind``."""
+    import inspect
+
+    from prism_plan.contracts import registry
+    from prism_plan.core import sources
+
+    built_in = {cls.kind: cls for _, cls in inspect.getmembers(sources, inspect.isclass)
+                if issubclass(cls, sources.WorldSource) and cls.kind}
+    assert set(built_in) == {"generated", "movingai", *FAMILIES}
+    for kind, cls in built_in.items():
+        assert registry.load("world", kind) is cls

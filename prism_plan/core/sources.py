@@ -477,7 +477,3 @@ EPISODE_STRIDE = 10_000
 SPLITS = ("test", "tune")
 #: ``tune`` on the paper's generator plays base seed ``TUNE_SEED_OFFSET + protocol.seed``.
 TUNE_SEED_OFFSET = 1_000_003
-
-#: The built-in sources by ``[world] source`` (registered as entry points in ``prism_plan.worlds``).
-SOURCES: dict[str, type[WorldSource]] = {cls.kind: cls for cls in (
-    GeneratedWorlds, MovingAIWorlds, RoomsWorlds, MazeWorlds, RandomWorlds, WarehouseWorlds, CavesWorlds)}

@@ -83,10 +83,6 @@ class WorldConfig:
             raise ValueError('world.source = "movingai" needs world.scenarios = "FILE.scen"')
 
 
-#: The built-in values of ``world.source`` (see :mod:`prism_plan.core.sources`); plug-ins add theirs.
-WORLD_SOURCES = ("generated", "movingai", "rooms", "maze", "random", "warehouse", "caves")
-
-
 DEVIATION_MODES = ("perpendicular-or-backward", "perpendicular")
 
 
