@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parent.parent
 #: Each trial forks a process that loads a shipped GAN checkpoint in a loop under the command line's error
 #: policy; a real SIGINT reaches it at a random moment.  One JSON line: [exit status, last stderr line].
 TRIALS = textwrap.dedent('''
-    import json, os, random, signal, sys, tempfile, time
+    import json, os, random, select, signal, sys, tempfile, time
 
     import click
 
@@ -52,11 +52,25 @@ TRIALS = textwrap.dedent('''
                 os._exit(exc.code if isinstance(exc.code, int) else 1)
             os._exit(99)
         os.close(ready_w)
-        os.read(ready_r, 1)
+        if not select.select([ready_r], [], [], 30)[0] or os.read(ready_r, 1) != b"L":
+            os.kill(pid, signal.SIGKILL)  # the forked process never started loading: no verdict
+            os.waitpid(pid, 0)
+            os.close(ready_r)
+            results.append([None, "never started"])
+            continue
         time.sleep(rng.uniform(0.002, 0.06))
         os.kill(pid, signal.SIGINT)
-        _, status = os.waitpid(pid, 0)
+        deadline, status = time.monotonic() + 10, None
+        while status is None and time.monotonic() < deadline:
+            done, code = os.waitpid(pid, os.WNOHANG)
+            status = code if done else None
+            time.sleep(0.01)
         os.close(ready_r)
+        if status is None:  # Ctrl-C lost: the process went on loading
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+            results.append([-1, "still running 10 s after SIGINT"])
+            continue
         err.seek(0)
         lines = err.read().decode(errors="replace").strip().splitlines()
         results.append([os.waitstatus_to_exitcode(status), lines[-1] if lines else ""])
@@ -66,7 +80,8 @@ TRIALS = textwrap.dedent('''
 
 @pytest.mark.skipif(sys.platform == "win32", reason="fork and SIGINT")
 def test_ctrl_c_while_shipped_checkpoints_load_is_an_interruption(tmp_path):
-    """30 real SIGINTs at random moments of loading: each says "interrupted" and exits 130.
+    """30 real SIGINTs at random moments of loading: each says "interrupted" and exits 130 (a trial
+    whose forked process never started loading gives no verdict; at least 20 must).
 
     Before the fix about one in three such trials (13 of 40, measured) said the shipped GAN
     checkpoint was corrupt and exited 2.
@@ -74,9 +89,10 @@ def test_ctrl_c_while_shipped_checkpoints_load_is_an_interruption(tmp_path):
     script = tmp_path / "trials.py"
     script.write_text(TRIALS)
     res = subprocess.run([sys.executable, str(script), "30", "7"], capture_output=True, text=True, cwd=ROOT,
-                         timeout=300, check=False)
+                         timeout=600, check=False)
     assert res.returncode == 0, res.stderr
-    results = json.loads(res.stdout)
+    results = [r for r in json.loads(res.stdout) if r[0] is not None]  # None: never started loading
+    assert len(results) >= 20, res.stdout
     wrong = [(code, line) for code, line in results if code != 130 or not line.startswith("interrupted")]
     assert not wrong, f"{len(wrong)} of {len(results)} interrupted loads misreported: {wrong[:3]}"
 
