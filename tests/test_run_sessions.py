@@ -13,6 +13,20 @@ import time
 from pathlib import Path
 
 import pytest
+from plugin_dist import make_plugin_dist
+
+#: A* that takes 20 ms a call, so the run lasts long enough to be interrupted on any machine.
+SLOW_CODE = """
+import time
+
+from planners.astar import AStarPlanner
+
+
+class SlowAStar(AStarPlanner):
+    def plan(self, tiles, start, goal, costs=None):
+        time.sleep(0.02)
+        return super().plan(tiles, start, goal, costs)
+"""
 
 
 def _stored(db: Path) -> int:
@@ -29,15 +43,18 @@ def _stored(db: Path) -> int:
 
 
 def test_an_interrupted_and_resumed_run_records_both_sessions(tmp_path):
+    site = make_plugin_dist(tmp_path / "site", "slow-planners", "slow_planners", SLOW_CODE,
+                            {"prism_plan.planners": {"slow-astar": "slow_planners:SlowAStar"}})
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")]))
     cfg = tmp_path / "c.toml"
-    cfg.write_text("[protocol]\nepisodes_per_level = 60\nestimates = 3\nchunk_size = 3\n")
+    cfg.write_text("[protocol]\nepisodes_per_level = 10\nestimates = 2\nchunk_size = 2\n")
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "prism_plan", "compare", "--no-dqn", "--no-report", "--world-models", "memory",
-           "--planners", "astar", "--config", str(cfg), "--workers", "1", "--out", str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+           "--planners", "slow-astar", "--config", str(cfg), "--workers", "1", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env,
                             start_new_session=True)
     deadline = time.time() + 180
-    while time.time() < deadline and proc.poll() is None and _stored(out / "results.sqlite") < 30:
+    while time.time() < deadline and proc.poll() is None and _stored(out / "results.sqlite") < 10:
         time.sleep(0.05)
     if proc.poll() is not None:
         pytest.fail("the run finished before it could be interrupted; make it longer")
@@ -51,9 +68,9 @@ def test_an_interrupted_and_resumed_run_records_both_sessions(tmp_path):
     ((a0, a1),) = first["intervals"]
     assert a1 > a0 and first["wall_time_s"] == pytest.approx(a1 - a0)
     partial = _stored(out / "results.sqlite")
-    assert 30 <= partial < 900
+    assert 10 <= partial < 100
 
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False)
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False, env=env)
     assert res.returncode == 0, res.stderr
     info = json.loads((out / "run.json").read_text())
     assert info["sessions"] == 2 and info["intervals"][0] == [a0, a1]
