@@ -52,6 +52,8 @@ def test_a_raising_world_model_is_named_with_its_error(worlds):
     assert (failure.role, failure.plugin) == ("world model", "broken-model")
     assert isinstance(failure.original, ZeroDivisionError)
     assert str(failure) == "world model 'broken-model' raised ZeroDivisionError: no belief today"
+    # The harness names it as registered (a subclass may inherit another plug-in's ``name``).
+    assert failure.named("my-model") == "world model 'my-model' raised ZeroDivisionError: no belief today"
 
 
 def test_a_model_without_a_name_is_named_by_its_class(worlds):
