@@ -40,6 +40,11 @@ How scenarios fill the protocol's grid of levels x episodes x estimates:
   world.scenario_cap_extra`` (defaults 4 and 20; ``optimal`` is the file's
   length), in place of ``navigation.max_steps``.
 
+Scenarios whose start is their goal (a genuine DAO file has 1 in 220) are left out;
+``compare`` prints a warning that counts them.  Without ``world.scenarios``,
+``world.map`` (a map or a folder of maps) plays start/goal pairs drawn as MovingAI
+makes them (:mod:`prism_plan.core.drawn_pairs`), seeded by ``protocol.seed`` and the split.
+
 A run folder records the SHA-256 of both files; ``compare`` refuses to add to it
 once either file has changed (:func:`check_run_files`).
 
@@ -114,10 +119,23 @@ class MapSource:
     tiles: np.ndarray
     scenarios: tuple[Scenario, ...]
     levels: dict[float, Level]
+    skipped: int = 0
+    """Scenarios of the file left out because their start is their goal (real files have a few)."""
+    drawn: bool = False
 
     @property
     def shape(self) -> tuple[int, int]:
         return (int(self.tiles.shape[0]), int(self.tiles.shape[1]))
+
+    def tiles_of(self, sc: Scenario) -> np.ndarray:
+        """The map a scenario plays (one map per scenario file)."""
+        return self.tiles
+
+    def hashes(self) -> dict[str, str]:
+        import hashlib
+
+        return {role: hashlib.sha256(path.read_bytes()).hexdigest()
+                for role, path in (("map", self.map_path), ("scenarios", self.scen_path))}
 
 
 def resolve_paths(data: dict[str, Any], base: Path) -> dict[str, Any]:
@@ -172,10 +190,12 @@ def _load(map_name: str, scen_name: str, levels: tuple[float, ...], stamp: tuple
     tiles.flags.writeable = False
     for number, sc in numbered:
         check_scenario(scen_path, number, sc, tiles, str(map_path))
-        if sc.start == sc.goal:
-            raise WorldSourceError(f"{scen_path}:{number}: start and goal are the same cell")
-    scenarios = tuple(sc for _, sc in numbered)
-    return MapSource(map_path, scen_path, tiles, scenarios, split_levels(scenarios, levels, str(scen_path)))
+    # A query whose start is its goal asks nothing (a genuine DAO file has 1 in 220): left out, counted.
+    scenarios = tuple(sc for _, sc in numbered if sc.start != sc.goal)
+    if not scenarios:
+        raise WorldSourceError(f"world.scenarios: every scenario of {scen_path} has its start on its goal")
+    return MapSource(map_path, scen_path, tiles, scenarios, split_levels(scenarios, levels, str(scen_path)),
+                     skipped=len(numbered) - len(scenarios))
 
 
 def _file_stamp(path: str) -> int | None:
@@ -185,6 +205,27 @@ def _file_stamp(path: str) -> int | None:
 def load_map_source(cfg: WorldConfig, levels: tuple[float, ...]) -> MapSource:
     """The map, scenarios and levels of ``cfg`` (source = "movingai"), cached while the files are unchanged."""
     return _load(cfg.map, cfg.scenarios, tuple(levels), (_file_stamp(cfg.map), _file_stamp(cfg.scenarios)))
+
+
+@lru_cache(maxsize=8)
+def _drawn(map_name: str, seed: int, split: str, connectivity: int, levels: tuple[float, ...], stamp: tuple):
+    from prism_plan.core.drawn_pairs import DrawnSource, load_drawn
+
+    path, maps, pairs = load_drawn(map_name, seed, split, connectivity)
+    return DrawnSource(path, maps, pairs, split_levels(pairs, levels, f"the pairs drawn on {path}"))
+
+
+def _map_stamp(path: str) -> tuple:
+    """Names and modification times of a map file or a folder's .map files (the drawn pairs' cache key)."""
+    if os.path.isdir(path):
+        return tuple((e.name, e.stat().st_mtime_ns) for e in sorted(os.scandir(path), key=lambda e: e.name)
+                     if e.name.endswith(".map"))
+    return (_file_stamp(path),)
+
+
+def load_drawn_source(cfg: WorldConfig, seed: int, split: str, levels: tuple[float, ...]):
+    """Pairs drawn on ``cfg.map`` (a map or a folder of maps without scenarios): :mod:`prism_plan.core.drawn_pairs`."""
+    return _drawn(cfg.map, int(seed), split, int(cfg.connectivity), tuple(levels), _map_stamp(cfg.map))
 
 
 class WorldSource(ABC):
@@ -301,9 +342,13 @@ class MovingAIWorlds(WorldSource):
 
     def __init__(self, cfg: WorldConfig, seed: int, levels: tuple[float, ...], episodes_per_level: int,
                  max_steps: int, split: str = "test") -> None:
-        if not cfg.scenarios:
-            raise WorldSourceError('world.source = "movingai" needs world.scenarios = "FILE.scen"')
-        self.source = load_map_source(cfg, tuple(float(v) for v in levels))
+        if not cfg.scenarios and not cfg.map:
+            raise WorldSourceError('world.source = "movingai" needs world.scenarios = "FILE.scen" or '
+                                   'world.map = "FILE.map" or "FOLDER" (pairs drawn in buckets)')
+        if split not in SPLITS:
+            raise WorldSourceError(f"protocol.split = {split!r}; accepted: {', '.join(SPLITS)}")
+        self.source = (load_map_source(cfg, tuple(float(v) for v in levels)) if cfg.scenarios
+                       else load_drawn_source(cfg, seed, split, tuple(float(v) for v in levels)))
         super().__init__(cfg, seed, levels, episodes_per_level, max_steps, split)
         self.goal_known = cfg.scenario_goal_known
 
@@ -321,7 +366,7 @@ class MovingAIWorlds(WorldSource):
     def world(self, level: float, episode: int) -> World:
         lv = self.source.levels[float(level)]
         sc = self.source.scenarios[lv.scenarios[episode]]
-        tiles = self.source.tiles.copy()
+        tiles = self.source.tiles_of(sc).copy()
         tiles[sc.goal] = GOAL
         return ScenarioWorld(tiles=tiles, start=sc.start, goal=sc.goal, randomness=float(level),
                              max_steps=step_cap(sc.optimal, self.cfg), scenario=sc, bucket_range=lv.buckets,
@@ -340,20 +385,23 @@ class MovingAIWorlds(WorldSource):
         h, w = self.shape
         out.update(map=self.source.map_path.name, shape=f"{w}×{h}", largest_cap=self.largest_cap(),
                    levels=[{"value": f"{v:.2f}", "label": lv.label, "episodes": self.episode_count(v)}
-                           for v, lv in sorted(self.source.levels.items())])
+                           for v, lv in sorted(self.source.levels.items())],
+                   skipped=self.source.skipped, scenario_count=len(self.source.scenarios))
+        if self.source.drawn:
+            from prism_plan.core.drawn_pairs import PER_BUCKET
+
+            names = list(self.source.maps)
+            out.update(scenarios="", maps=names, per_bucket=PER_BUCKET, seed=self.seed, split=self.split,
+                       map=names[0] if len(names) == 1 else f"{self.source.map_path.name}/ ({len(names)} maps)")
         return out
 
     def file_hashes(self) -> dict[str, str]:
-        import hashlib
-
-        src = self.source
-        return {role: hashlib.sha256(path.read_bytes()).hexdigest()
-                for role, path in (("map", src.map_path), ("scenarios", src.scen_path))}
+        return self.source.hashes()
 
 
 def describe_map_settings(cfg: WorldConfig) -> dict[str, Any]:
     """What a MovingAI configuration says, before (or without) reading its files."""
-    return {"map": Path(cfg.map).name if cfg.map else "", "scenarios": Path(cfg.scenarios).name,
+    return {"map": Path(cfg.map).name if cfg.map else "", "scenarios": Path(cfg.scenarios).name if cfg.scenarios else "",
             "connectivity": cfg.connectivity, "factor": f"{cfg.scenario_cap_factor:g}",
             "extra": cfg.scenario_cap_extra, "goal_known": cfg.scenario_goal_known,
             "levels": [], "shape": None}

@@ -62,9 +62,9 @@ class WorldConfig:
     source: str = "generated"
     """Where worlds come from: "generated" (the paper's generator), "movingai" (a map and its scenarios), a world family ("rooms", "maze", "random", "warehouse", "caves") or any source registered in the entry-point group prism_plan.worlds (`prism-plan list`)."""
     map: str = ""
-    """source = "movingai": the .map file (relative to the config file or absolute; empty: the one the scenarios name)."""
+    """source = "movingai": the .map file (relative to the config file or absolute; empty: the one the scenarios name). Without world.scenarios: a .map file or a folder of .map files of one shape, on which seeded start/goal pairs are drawn as MovingAI makes them (10 per bucket, bucket = floor(optimal length / 4); test and tune pairs disjoint; prism_plan.core.drawn_pairs)."""
     scenarios: str = ""
-    """source = "movingai": the .scen file whose scenarios give every episode's start and goal."""
+    """source = "movingai": the .scen file whose scenarios give every episode's start and goal (scenarios whose start is their goal are skipped, with a warning that counts them); empty: pairs drawn on world.map."""
     scenario_cap_factor: float = 4.0
     """source = "movingai": step cap = ceil(factor x the scenario's optimal length) + scenario_cap_extra."""
     scenario_cap_extra: int = 20
@@ -79,8 +79,9 @@ class WorldConfig:
             raise ValueError(f"world.deviations = {self.deviations!r}; accepted: {', '.join(DEVIATION_MODES)}")
         if isinstance(self.connectivity, bool) or self.connectivity not in (4, 8):
             raise ValueError(f"world.connectivity = {self.connectivity!r}; accepted: 4, 8")
-        if self.source == "movingai" and not self.scenarios:
-            raise ValueError('world.source = "movingai" needs world.scenarios = "FILE.scen"')
+        if self.source == "movingai" and not self.scenarios and not self.map:
+            raise ValueError('world.source = "movingai" needs world.scenarios = "FILE.scen", or world.map = '
+                             '"FILE.map" or "FOLDER" to draw start/goal pairs in buckets')
 
 
 #: The built-in values of ``world.source`` (see :mod:`prism_plan.core.sources`); plug-ins add theirs.

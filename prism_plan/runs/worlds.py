@@ -16,7 +16,7 @@ from prism_plan.core.sources import WorldSource, WorldSourceError, _file_stamp, 
 from prism_plan.errors import UserError
 
 __all__ = ["check_run_files", "compares_to_paper", "describe", "is_fixed_map", "level_labels", "largest_cap",
-           "source_class", "world_source"]
+           "skipped_note", "source_class", "world_source"]
 
 _cache: dict[tuple, WorldSource] = {}
 
@@ -77,6 +77,17 @@ def describe(config: Any) -> dict[str, Any] | None:
         return world_source(config).describe()
     except UserError:  # the files have moved since the run: what the configuration says
         return describe_map_settings(config.world)
+
+
+def skipped_note(config: Any) -> str | None:
+    """The warning ``compare`` prints when a scenario file's queries with start = goal were left out."""
+    described = describe(config) or {}
+    skipped = described.get("skipped") or 0
+    if not skipped:
+        return None
+    total = skipped + int(described.get("scenario_count") or 0)
+    return (f"warning: world.scenarios: skipped {skipped} of the {total} scenarios of {described.get('scenarios')}: "
+            "start and goal are the same cell")
 
 
 def check_run_files(store: Any, config: Any, out: Any) -> None:

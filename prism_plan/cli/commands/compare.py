@@ -153,6 +153,8 @@ def command(world_models: str | None, planners: str | None, policies: str | None
     started = time.time()
     try:
         world_source.check_run_files(store, config, out)  # a MovingAI map or .scen edited since: refused
+        if note := world_source.skipped_note(config):
+            click.echo(note, err=True)
         for c in conditions:
             store.add_condition(c.id, c.world_model, c.decision, c.kind, c.world_model_estimate)
         stale = check_provenance(store, conditions, config)
@@ -239,7 +241,9 @@ def _levels_text(config) -> str:
     if not world_source.is_fixed_map(config):
         return f"{len(levels)} levels x {config.protocol.episodes_per_level} episodes"
     counts = "/".join(str(world_source.world_source(config).episode_count(lv)) for lv in sorted(levels))
-    return f"{len(levels)} bucket ranges x {counts} scenarios of {world_source.describe(config)['scenarios']}"
+    described = world_source.describe(config)
+    what = described["scenarios"] or f"pairs drawn on {described['map']}"
+    return f"{len(levels)} bucket ranges x {counts} scenarios of {what}"
 
 
 #: Runs of at least this many episodes print an estimated time first.
