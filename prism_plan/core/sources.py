@@ -347,6 +347,9 @@ class MovingAIWorlds(WorldSource):
                                    'world.map = "FILE.map" or "FOLDER" (pairs drawn in buckets)')
         if split not in SPLITS:
             raise WorldSourceError(f"protocol.split = {split!r}; accepted: {', '.join(SPLITS)}")
+        if cfg.scenarios and split != "test":
+            raise WorldSourceError(f'protocol.split = "{split}": a scenario file holds one set of queries (the test '
+                                   'split); leave world.scenarios empty to draw tune pairs on world.map')
         self.source = (load_map_source(cfg, tuple(float(v) for v in levels)) if cfg.scenarios
                        else load_drawn_source(cfg, seed, split, tuple(float(v) for v in levels)))
         super().__init__(cfg, seed, levels, episodes_per_level, max_steps, split)
@@ -368,6 +371,7 @@ class MovingAIWorlds(WorldSource):
         sc = self.source.scenarios[lv.scenarios[episode]]
         tiles = self.source.tiles_of(sc).copy()
         tiles[sc.goal] = GOAL
+        tiles.flags.writeable = False  # shared by every condition and estimate, as generated worlds
         return ScenarioWorld(tiles=tiles, start=sc.start, goal=sc.goal, randomness=float(level),
                              max_steps=step_cap(sc.optimal, self.cfg), scenario=sc, bucket_range=lv.buckets,
                              goal_known=self.cfg.scenario_goal_known)

@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from prism_plan.contracts import registry
-from prism_plan.core.sources import WorldSource, WorldSourceError, _file_stamp, describe_map_settings
+from prism_plan.core.sources import WorldSource, WorldSourceError, _file_stamp, _map_stamp, describe_map_settings
 from prism_plan.errors import UserError
 
 __all__ = ["check_run_files", "compares_to_paper", "describe", "is_fixed_map", "level_labels", "largest_cap",
@@ -26,7 +26,7 @@ def world_source(config: Any) -> WorldSource:
     world, protocol = config.world, config.protocol
     levels = tuple(float(v) for v in protocol.randomness_levels)
     key = (world, protocol.seed, protocol.split, levels, protocol.episodes_per_level,
-           config.navigation.max_steps, _file_stamp(world.map), _file_stamp(world.scenarios))
+           config.navigation.max_steps, _map_stamp(world.map), _file_stamp(world.scenarios))
     source = _cache.get(key)
     if source is None:
         cls = source_class(world.source)
