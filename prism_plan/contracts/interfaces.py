@@ -115,6 +115,7 @@ HOOKS: dict[str, Any] = {
     "supports_size": None,        # classmethod(config, height, width) -> bool, read on the entry-point
                                   # class before it is built; False: refused on H x W grids (absent: any size)
     "world_sources": None,        # ("generated", ...) the [world] sources it runs on (None: any source)
+    "world_sources_note": None,   # why only those sources (the refusal elsewhere quotes it)
     # world models
     "stochastic": False,          # redraw on a backtrack (the paper's resampling)
     "overlay_source": "memory",   # "observation": only the current view is evidence

@@ -19,6 +19,7 @@ observed wall frequency.
 from __future__ import annotations
 
 import random
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,7 +29,7 @@ from prism_plan.core.memory import Memory, nearest_unknown_to_centre
 from prism_plan.core.seeds import WORLDMODEL_EVAL, derive_seed
 from prism_plan.core.sensing import SensorConfig, sense
 from prism_plan.core.tiles import EMPTY, GOAL, KNOWN_TILES, NUM_CHANNELS, UNKNOWN, WALL, Cell
-from prism_plan.core.worlds import WorldConfig, generate_world
+from prism_plan.core.worlds import World, WorldConfig, generate_world
 
 BUDGETS = (0, 5, 10, 20)
 METRICS = ("unknown_cell_accuracy", "macro_iou", "wall_precision", "wall_recall", "goal_top1",
@@ -67,16 +68,28 @@ class Snapshots:
 
 def make_snapshots(worlds_per_level: int, levels: tuple[float, ...], base: int = 0,
                    world: WorldConfig | None = None, sensors: SensorConfig | None = None,
-                   budgets: tuple[int, ...] = BUDGETS) -> Snapshots:
+                   budgets: tuple[int, ...] = BUDGETS, draw: Callable[[float, int], World] | None = None) -> Snapshots:
+    """Memory snapshots after 0..max(budgets) exploration moves on ``worlds_per_level`` worlds per level.
+
+    ``draw(level, i)`` gives world ``i`` of a level from a world source (a family, a MovingAI
+    map: :func:`prism_plan.runs.worlds.world_source`), explored under ``world.connectivity``
+    and with the goal in memory from the start where the source gives it; without ``draw``
+    the worlds are the paper generator's, seeded from ``base`` apart from the episodes' worlds.
+    """
     world, sensors = world or WorldConfig(), sensors or SensorConfig()
     mem, obs, truth, bud, lev, lid, vis, visits = [], [], [], [], [], [], [], []
     for level in levels:
         for i in range(worlds_per_level):
             w = generate_world(world.size, level, np.random.default_rng(
-                derive_seed(base, WORLDMODEL_EVAL, "world", float(level), i)), world)
+                derive_seed(base, WORLDMODEL_EVAL, "world", float(level), i)), world) if draw is None \
+                else draw(level, i)
             noise = np.random.default_rng(derive_seed(base, WORLDMODEL_EVAL, "sensor", float(level), i))
-            explorer = Explorer(random.Random(derive_seed(base, WORLDMODEL_EVAL, "explore", float(level), i)))
+            explorer_rng = random.Random(derive_seed(base, WORLDMODEL_EVAL, "explore", float(level), i))
+            explorer = Explorer(explorer_rng) if draw is None else Explorer(explorer_rng,
+                                                                            connectivity=world.connectivity)
             memory, pos = Memory(w.tiles.shape), w.start
+            if getattr(w, "goal_known", False):  # a MovingAI query (or a family option): the goal is given
+                memory.tiles[w.goal] = GOAL
             o = sense(w.tiles, pos, sensors, noise)
             memory.update(o)
             walked = [pos]

@@ -132,7 +132,8 @@ def _level_panel(ax: Any, run: RunData, ids: list[str], col: dict[str, Any], met
                         marker="o", markerfacecolor="white", linestyle="--", capsize=2, alpha=0.75,
                         color=col[cond])
     labels = world_source.level_labels(run.config)  # a MovingAI run's levels are bucket ranges
-    ax.set_xlabel("scenario buckets" if labels else "goal randomness")
+    generated = run.config.world.source == "generated"  # a family's levels are its own parameter's
+    ax.set_xlabel("scenario buckets" if labels else ("goal randomness" if generated else "level"))
     ax.set_xticks(run.levels)
     if labels:
         ax.set_xticklabels([labels.get(float(lv), f"{lv:g}").replace("buckets ", "") for lv in run.levels])
@@ -199,14 +200,15 @@ def difference_plot(run: RunData, out_dir: Path, name: str) -> dict[str, Any] | 
     grid = np.linspace(min(xs), max(xs), 50)
     ax.plot(grid, slope * grid + intercept, "-", color="tab:blue",
             label=f"ours: fit, slope {slope:.2f}, R² {r2:.2f}")
-    levels = sorted(set(paper.TABLE1[a]) & set(paper.TABLE1[b]))
-    pub = [paper.TABLE1[a][lv]["steps_all"][0] - paper.TABLE1[b][lv]["steps_all"][0] for lv in levels]
-    p_slope, p_int, _ = _fit(levels, pub)
-    ax.plot(levels, pub, "o", markerfacecolor="white", color="tab:orange", label="paper: Table 1 differences")
-    ax.plot(grid, p_slope * grid + p_int, "--", color="tab:orange",
-            label=f"paper: fit, slope {paper.FIGURE3['slope']:.2f}, R² {paper.FIGURE3['r2']:.2f}")
+    if world_source.compares_to_paper(run.config):  # other worlds: no paper points
+        levels = sorted(set(paper.TABLE1[a]) & set(paper.TABLE1[b]))
+        pub = [paper.TABLE1[a][lv]["steps_all"][0] - paper.TABLE1[b][lv]["steps_all"][0] for lv in levels]
+        p_slope, p_int, _ = _fit(levels, pub)
+        ax.plot(levels, pub, "o", markerfacecolor="white", color="tab:orange", label="paper: Table 1 differences")
+        ax.plot(grid, p_slope * grid + p_int, "--", color="tab:orange",
+                label=f"paper: fit, slope {paper.FIGURE3['slope']:.2f}, R² {paper.FIGURE3['r2']:.2f}")
     ax.axhline(0, color="0.5", linewidth=0.8)
-    ax.set_xlabel("goal randomness")
+    ax.set_xlabel("goal randomness" if run.config.world.source == "generated" else "level")
     ax.set_ylabel("steps: DQN+memory − A*+GAN")
     ax.set_xticks(run.levels)
     ax.grid(alpha=0.3)

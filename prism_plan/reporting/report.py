@@ -27,6 +27,7 @@ from prism_plan.reporting import paper_values as paper
 from prism_plan.reporting.benchmark_log import LOG_NAME, write_benchmark_log
 from prism_plan.reporting.data import RunData, load_run
 from prism_plan.runs.folder import atomic_write_text
+from prism_plan.errors import UserError
 
 REPORT_NAME = "index.html"
 #: The one line of the page that changes between reports of one folder carries this class.
@@ -89,7 +90,8 @@ def _figures(run: RunData, out: Path) -> dict[str, Any]:
     sd = ("World model + planner conditions and learned policies have a panel each, on their own scale. "
           "Error bars: sample SD across the estimate-level values, stopped at the quantity's bounds")
     paper_world = world_source.compares_to_paper(run.config)
-    levels = "goal-randomness levels" if not world_source.is_fixed_map(run.config) else "levels (scenario-bucket ranges)"
+    levels = ("levels (scenario-bucket ranges)" if world_source.is_fixed_map(run.config) else "goal-randomness levels"
+              if run.config.world.source == "generated" else f"the {run.config.world.source} source's levels")
     dashed = {"fig2": " Dashed lines with hollow markers: the paper's Table 1 values (shifted slightly right so both "
                       "stay visible).", "fig4": " Dashed, hollow: the paper's Table 1.",
               "fig6": " Dashed, hollow: the paper's Table 1."} if paper_world else {}
@@ -167,6 +169,22 @@ def paired_rows(run: RunData) -> list[dict[str, Any]]:
     return sorted(out, key=lambda r: r["order"])
 
 
+def world_note(config: Any) -> dict[str, Any] | None:
+    """What a run on another generator than the paper's plays (a world family, a plug-in source), for the
+    report's opening; None for the paper's generator and for fixed maps (their own paragraph)."""
+    world = config.world
+    if world.source == "generated" or world_source.is_fixed_map(config):
+        return None
+    try:
+        source = world_source.world_source(config)
+        labels, goal_known = source.level_labels() or {}, bool(source.goal_known)
+    except UserError:  # a report of a run whose source is no longer installed
+        labels, goal_known = {}, False
+    return {"source": world.source, "split": config.protocol.split, "connectivity": world.connectivity,
+            "goal_known": goal_known,
+            "labels": [{"value": f"{v:.2f}", "label": lab} for v, lab in sorted(labels.items())]}
+
+
 def context(run: RunData, out: Path) -> dict[str, Any]:
     info = run.run_info or {}
     figs = _figures(run, out)
@@ -183,6 +201,9 @@ def context(run: RunData, out: Path) -> dict[str, Any]:
         "levels": ", ".join(f"{x:.2f}" for x in run.levels), "cap": world_source.largest_cap(run.config),
         "size": run.config.world.size,
         "fixed_map": world_source.describe(run.config),  # [world] source = "movingai": what the run plays
+        "paper_world": world_source.compares_to_paper(run.config),  # the paper's values apply only then
+        "world_note": world_note(run.config),
+        "level_noun": "randomness level" if run.config.world.source == "generated" else "level",
         "protocol": protocol.describe(run),
         "paper_protocol": (proto.estimates == 5 and proto.episodes_per_level == 200
                            and run.config.navigation.max_steps == 100),

@@ -175,6 +175,7 @@ def table2(run: RunData) -> dict[str, Any] | None:
     if not data:
         return None
     units = _percent_file(data)
+    paper_world = world_source.compares_to_paper(run.config)  # other worlds: no paper rows or values
 
     def pct(k: str, v: Any) -> float | None:
         return _as_percent(k, v, units) if k in paper.TABLE2_METRICS else (
@@ -189,7 +190,7 @@ def table2(run: RunData) -> dict[str, Any] | None:
         mean_row = []
         for k in T2_KEYS:
             mv, sv = pct(k, mean.get(k)), pct(k, sd.get(k))
-            published = paper.TABLE2_MEAN.get(k) if name == "gan" else None
+            published = paper.TABLE2_MEAN.get(k) if name == "gan" and paper_world else None
             mean_row.append(cell({"mean": mv, "sd": sv if len(m.get("estimates") or {}) > 1 else None}
                                  if mv is not None else None, published, _T2_DIGITS.get(k, 2)))
         groups.append({"name": name, "oracle": bool(m.get("oracle")),
@@ -201,7 +202,7 @@ def table2(run: RunData) -> dict[str, Any] | None:
                  if isinstance(m, dict)]
     published = [{"name": f"GAN Checkpoint {i + 1}", "cells": [
         fmt(m.get(k), None, _T2_DIGITS.get(k, 2)) for k in T2_KEYS]}
-        for i, m in enumerate(paper.TABLE2_CHECKPOINTS.values())]
+        for i, m in enumerate(paper.TABLE2_CHECKPOINTS.values())] if paper_world else []
     cfg = data.get("config") if isinstance(data.get("config"), dict) else {}
     info = ", ".join(f"{k} {cfg[k]}" for k in ("worlds", "snapshots", "budgets", "samples") if k in cfg)
     gaps = [_gap_text(name, g) for name, g in (data.get("gaps") or {}).items() if isinstance(g, dict)]

@@ -38,8 +38,9 @@ def refusal(kind: str, name: str, config: Any) -> str | None:
     world = config.world
     sources = hook(cls, "world_sources")
     if sources is not None and world.source not in tuple(sources):
+        note = hook(cls, "world_sources_note")
         return (f"{what} runs only on world source(s) {', '.join(map(str, sources))}, not "
-                f"[world] source = {world.source!r}")
+                f"[world] source = {world.source!r}" + (f": {note}" if note else ""))
     shape = world_source.world_source(config).shape
     if not gridsize.supports(kind, name, config, *shape):
         where = (f"the map {world_source.describe(config)['map']}" if world_source.is_fixed_map(config)

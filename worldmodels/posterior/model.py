@@ -49,8 +49,10 @@ class PosteriorWorldModel:
 
     name = "posterior"
     stochastic = False
-    #: A posterior over the generator's worlds: meaningless on a fixed map.
+    #: A posterior over the generator's worlds: meaningless on a fixed map or another generator's worlds.
     world_sources = ("generated",)
+    world_sources_note = ("it is the exact posterior over the paper's generator (its likelihood is that "
+                          "generator's walk); no other source's worlds are in its support")
 
     def __init__(self, world: WorldConfig | None = None, levels: Sequence[float] = PAPER_LEVELS,
                  config: PosteriorConfig | None = None) -> None:

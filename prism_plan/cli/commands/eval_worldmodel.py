@@ -83,6 +83,27 @@ def gaps(models: dict[str, dict[str, Any]]) -> dict[str, dict[str, float]]:
     return out
 
 
+def _source_worlds(cfg: Any, per_level: int) -> Any:
+    """``world(level, i)`` of the run's world source, or None on the paper's generator (its own eval seeds).
+
+    A family plays its test split (worlds no checkpoint trained on); a fixed map its scenarios
+    or drawn pairs, of which a level must hold ``per_level``.
+    """
+    if cfg.world.source == "generated":
+        return None
+    from prism_plan.runs.worlds import world_source
+
+    source = world_source(cfg)
+    if getattr(source, "fixed_map", False):
+        short = {lv: source.episode_count(lv) for lv in source.levels if source.episode_count(lv) < per_level}
+        if short:
+            fewest = min(short.values())
+            raise UserError(f"--worlds asks {per_level} worlds per level, but level(s) "
+                            f"{', '.join(f'{lv:.2f}' for lv in short)} of world.source = {cfg.world.source!r} hold "
+                            f"only {fewest}; use --worlds {fewest * len(source.levels)} or fewer")
+    return source.world
+
+
 @click.command("eval-worldmodel")
 @click.option("--out", "out", default="runs/worldmodel-eval", show_default=True, type=click.Path(file_okay=False),
               help="Folder for worldmodel-eval.json.")
@@ -121,6 +142,7 @@ def command(out: str, world_models: str, checkpoints: tuple[str, ...], seeds: st
         registry.resolve("worldmodel", name)
     cfg = _with_checkpoints(load_config(profile, config_path), names, checkpoints)
     from prism_plan.runs.capabilities import refusal
+    from prism_plan.runs.worlds import compares_to_paper
 
     if reasons := [reason for n in names if (reason := refusal("worldmodel", n, cfg))]:
         raise UserError("cannot evaluate on these worlds: " + "; ".join(reasons))
@@ -129,7 +151,9 @@ def command(out: str, world_models: str, checkpoints: tuple[str, ...], seeds: st
         raise UserError(f"--worlds {worlds} must be a multiple of the {len(levels)} randomness levels")
     seed_list = parse_seeds(seeds)
     t0 = time.perf_counter()
-    snaps = make_snapshots(worlds // len(levels), levels, cfg.protocol.seed, cfg.world, cfg.sensors)
+    snaps = make_snapshots(worlds // len(levels), levels, cfg.protocol.seed, cfg.world, cfg.sensors,
+                           draw=_source_worlds(cfg, worlds // len(levels)))
+    paper_world = compares_to_paper(cfg)  # the paper's row is shown only beside the paper's worlds
     models: dict[str, dict[str, Any]] = {}
     reliability: dict[str, Any] = {}
     for name in names:
@@ -165,7 +189,7 @@ def command(out: str, world_models: str, checkpoints: tuple[str, ...], seeds: st
     if "gan" in models:  # the layout older reports read
         result |= {"checkpoints": models["gan"]["estimates"], "mean": models["gan"]["mean"], "sd": models["gan"]["sd"]}
     result |= {"models": models, "reliability": reliability, "gaps": gaps(models), "baselines": baselines(snaps),
-               "paper": PAPER,
+               "paper": PAPER if paper_world else {},
                "config": {"worlds": worlds, "samples": samples, "budgets": sorted(set(snaps.budget.tolist())),
                           "snapshots": len(snaps.memory), "world_models": names, "seeds": seed_list,
                           "profile": profile, "resolved": to_dict(cfg)}}
@@ -181,7 +205,8 @@ def command(out: str, world_models: str, checkpoints: tuple[str, ...], seeds: st
             click.echo(_row(f"{name} mean ± SD", m["mean"], m["sd"]))
     for name, m in result["baselines"].items():
         click.echo(_row(name, m))
-    click.echo(_row("paper", PAPER))
+    if paper_world:
+        click.echo(_row("paper", PAPER))
     for name, g in result["gaps"].items():
         click.echo(f"{name} vs the oracle: " + ", ".join(f"{k} {v:+.2f}" for k, v in g.items()))
     click.echo(f"{len(snaps.memory)} snapshots, {time.perf_counter() - t0:.0f} s -> {out_dir / 'worldmodel-eval.json'}")
