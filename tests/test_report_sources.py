@@ -68,6 +68,7 @@ def test_a_family_run_names_its_source_and_its_levels(pages):
     assert "<b>rooms</b> world source" in html and "must find the goal" in html
     assert "Levels are the source's own" in html and "0.00 = rooms per side 2" in html
     assert "goal-randomness level" not in html.replace("not the paper's goal-randomness levels", "")
+    assert "Level 0.00: rooms per side 2" in html and "Goal randomness" not in html and "(randomness," not in html
 
 
 def test_a_drawn_pairs_run_says_how_its_pairs_were_made(pages):

@@ -118,7 +118,7 @@ def _replay(run: RunData, cond: dict[str, Any], row: dict[str, Any], path: list)
     except Exception as exc:  # noqa: BLE001 - a plug-in may be gone or broken; still draw
         first = str(exc).splitlines()[0] if str(exc) else ""
         note = f"not replayed ({type(exc).__name__}: {first})"
-    if world is None and world_source.is_fixed_map(run.config):
+    if world is None and run.config.world.source != "generated":  # a map, a family: the source's own world
         world = world_source.world_source(run.config).world(row["randomness"], row["episode"])
     if world is None:
         world = generate_world(run.config.world.size, row["randomness"], rng(row["world_seed"]),
@@ -134,7 +134,10 @@ def draw_condition(run: RunData, cond: dict[str, Any], rows: list[dict[str, Any]
     faster than sixteen small axes, and these pictures are most of a report's work.
     """
     h, w = world_source.world_source(run.config).shape  # a MovingAI map need not be square
-    labels = world_source.level_labels(run.config) or {}
+    from prism_plan.reporting.tables import source_labels
+
+    labels = world_source.level_labels(run.config) or source_labels(run.config)  # bucket ranges, a family's values
+    generated = run.config.world.source == "generated"
     gap, head = 0.18 * w, 0.30 * h  # between panels; above each row (episode and panel titles)
     block = h + head
     width_cells, height_cells = 4 * w + 3 * gap, block * len(rows)
@@ -160,7 +163,7 @@ def draw_condition(run: RunData, cond: dict[str, Any], rows: list[dict[str, Any]
                         f"({(row['terminated'] or 'step cap').replace('-', ' ')})")
         if row.get("bumps"):
             outcome += f", {row['bumps']} bump{'s' if row['bumps'] != 1 else ''} into walls"
-        level = labels.get(float(row["randomness"])) or f"randomness {row['randomness']:.2f}"
+        level = labels.get(float(row["randomness"])) or f"{'randomness' if generated else 'level'} {row['randomness']:.2f}"
         ax.text(-0.5, i * block + 0.1, f"{level}, estimate "
                 f"{row['estimate'] + 1}, episode {row['episode']}: {outcome}", fontsize=9, weight="bold",
                 va="top", ha="left")

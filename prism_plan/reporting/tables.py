@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from prism_plan.episodes import outcomes
+from prism_plan.errors import UserError
 from prism_plan.runs import worlds as world_source
 from prism_plan.metrics.summary import METRICS, format_mean_sd
 from prism_plan.reporting import paper_values as paper
@@ -88,11 +89,21 @@ def table1_primary(run: RunData) -> list[str]:
     return [c for c in run.ids if c in paper.TABLE1] or list(run.ids)
 
 
+def source_labels(config: Any) -> dict[float, str]:
+    """What the levels of another source than the paper's generator stand for ("rooms per side 2"); {} otherwise."""
+    if config.world.source == "generated":
+        return {}
+    try:
+        return world_source.world_source(config).level_labels() or {}
+    except UserError:  # a report of a run whose source is no longer installed
+        return {}
+
+
 def table1(run: RunData, conditions: list[str] | None = None) -> list[dict[str, Any]]:
     """Per-level outcomes: one group per randomness level, one row per condition (Table 1)."""
     groups = []
     paper_world = world_source.compares_to_paper(run.config)
-    labels = world_source.level_labels(run.config) or {}  # a MovingAI run's levels are bucket ranges
+    labels = world_source.level_labels(run.config) or source_labels(run.config)  # bucket ranges, a family's values
     for level in run.levels:
         rows = []
         for cond in run.ids if conditions is None else conditions:
