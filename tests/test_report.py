@@ -238,7 +238,8 @@ def test_table_2_reads_fractions_and_percentages(values, shown):
 
     from prism_plan.reporting.tables import table2
 
-    t = table2(SimpleNamespace(worldmodel_eval={"checkpoints": {"gan-1": values}, "mean": values, "sd": {}}))
+    t = table2(SimpleNamespace(worldmodel_eval={"checkpoints": {"gan-1": values}, "mean": values, "sd": {}},
+                               config=load_config("smoke")))
     cells = t["checkpoints"][0]["cells"]
     assert (cells[0], cells[4]) == shown
 
