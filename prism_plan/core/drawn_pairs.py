@@ -13,8 +13,9 @@ scenario files are made (Sturtevant 2012):
 * **Ten pairs per bucket**, as MovingAI files hold.  Each round draws a start, runs one
   shortest-path search from it and adds one goal, uniform among the cells of each
   bucket still short of ten, so a bucket's pairs have distinct starts.  Rounds stop
-  when every bucket met so far is full, or after :data:`MAX_ROUNDS`; the longest
-  buckets, reachable from few starts, may hold fewer.  Every pair is joined (its goal
+  when every bucket met so far is full, after :data:`IDLE_ROUNDS` rounds in a row that
+  add nothing, or after :data:`MAX_ROUNDS`; the longest buckets, reachable from few
+  starts, may hold fewer.  Every pair is joined (its goal
   was reached by the search) and has start != goal; no pair repeats.
 * **Splits.**  Each map's free cells are split once, by a fixed permutation of the map
   (independent of any seed), into two halves: ``test`` pairs start in one half and
@@ -49,6 +50,8 @@ PER_BUCKET = 10
 BUCKET_WIDTH = 4
 #: Starts drawn per map at most (each is one shortest-path search).
 MAX_ROUNDS = 400
+#: Rounds in a row that add no pair before the draw stops (the longest buckets are then out of reach).
+IDLE_ROUNDS = 40
 #: Stream tags of the draws.
 PAIRS, HALVES = "drawn-pairs", "drawn-pairs-halves"
 
@@ -139,7 +142,9 @@ def draw_pairs(tiles: np.ndarray, name: str, seed: int, split: str, connectivity
     counts: dict[int, int] = {}
     seen: set[tuple[int, int]] = set()
     out: list[Scenario] = []
+    idle = 0
     for _ in range(MAX_ROUNDS):
+        before = len(out)
         s = int(starts[rng.integers(starts.size)])
         dist = dijkstra(graph, indices=s)
         reach = np.flatnonzero(np.isfinite(dist))
@@ -156,7 +161,8 @@ def draw_pairs(tiles: np.ndarray, name: str, seed: int, split: str, connectivity
                 seen.add((s, g))
                 counts[b] = counts.get(b, 0) + 1
                 out.append(Scenario(int(b), name, w, h, divmod(s, w), divmod(g, w), float(dist[g])))
-        if counts and all(n >= PER_BUCKET for n in counts.values()):
+        idle = 0 if len(out) > before else idle + 1
+        if (counts and all(n >= PER_BUCKET for n in counts.values())) or idle >= IDLE_ROUNDS:
             break
     if not out:
         raise DrawnPairsError(f"world.map: {name} has no two joined free cells to draw start/goal pairs from")
