@@ -133,7 +133,7 @@ def check_world_source(cls: type[WorldSource], cfg: WorldConfig, *, seed: int = 
     world of both splits is drawn, so keep the grid small.
     """
     if not (isinstance(cls, type) and issubclass(cls, WorldSource)):
-        raise AssertionError(f"{cls!r} is not a WorldSource subclass")
+        raise TypeError(f"{cls!r} is not a WorldSource subclass")
     levels = tuple(float(v) for v in levels)
     source = cls(cfg, seed, levels, episodes_per_level, 0, "test")
     _check_declarations(cls, source, levels, episodes_per_level)

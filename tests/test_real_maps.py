@@ -71,7 +71,7 @@ def _drawn(map_path: Path, split: str = "test", seed: int = 1, connectivity: int
 def _networkx_length(tiles, start, goal, connectivity: int) -> float:
     """Independent MovingAI length: networkx over the free cells, √2 diagonals, no corner cutting."""
     h, w = tiles.shape
-    ok = lambda r, c: 0 <= r < h and 0 <= c < w and tiles[r, c] != WALL  # noqa: E731
+    ok = lambda r, c: 0 <= r < h and 0 <= c < w and tiles[r, c] != WALL
     g = nx.Graph()
     steps = [(1, 0), (0, 1)] + ([(1, 1), (1, -1)] if connectivity == 8 else [])
     for r in range(h):
@@ -94,7 +94,7 @@ def test_drawn_pairs_fill_movingai_buckets_with_joined_distinct_cells(connectivi
     for sc in pairs:
         counts[sc.bucket] = counts.get(sc.bucket, 0) + 1
         assert sc.start != sc.goal and bfs_moves(tiles, sc.start, sc.goal, connectivity, WALL) > 0
-    assert len(set((sc.start, sc.goal) for sc in pairs)) == len(pairs)
+    assert len({(sc.start, sc.goal) for sc in pairs}) == len(pairs)
     full = [b for b, n in counts.items() if n == drawn_pairs.PER_BUCKET]
     assert max(counts.values()) == drawn_pairs.PER_BUCKET and len(full) >= 0.7 * len(counts)
     assert sorted(counts) == list(range(len(counts)))  # every bucket from 0 to the longest
@@ -103,7 +103,7 @@ def test_drawn_pairs_fill_movingai_buckets_with_joined_distinct_cells(connectivi
 
 
 def test_drawn_pairs_follow_the_seed_and_the_test_and_tune_splits_are_disjoint():
-    key = lambda config: [(sc.start, sc.goal) for sc in world_source(config).source.scenarios]  # noqa: E731
+    key = lambda config: [(sc.start, sc.goal) for sc in world_source(config).source.scenarios]
     test1, again = key(_drawn(DATA / "rooms.map")), key(_drawn(DATA / "rooms.map"))
     assert test1 == again
     assert key(_drawn(DATA / "rooms.map", seed=2)) != test1

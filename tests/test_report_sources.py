@@ -10,8 +10,8 @@ import pytest
 from click.testing import CliRunner
 
 from prism_plan.cli import main
-from prism_plan.reporting import write_report
 from prism_plan.reporting import paper_values as paper
+from prism_plan.reporting import write_report
 
 DATA = Path(__file__).parent / "data" / "movingai"
 #: Sentences and numbers that belong to the paper's worlds only.
