@@ -241,6 +241,8 @@ def _run(out: Path, cfg: Any, conditions: Sequence[Any], workers: int, ray_addre
     started = time.time()
     try:
         world_source.check_run_files(store, cfg, out)  # a MovingAI map or .scen edited since: refused
+        if skipped := world_source.skipped_note(cfg):
+            say(skipped)
         for c in conditions:
             store.add_condition(c.id, c.world_model, c.decision, c.kind, c.world_model_estimate)
         stale = check_provenance(store, conditions, cfg)

@@ -76,7 +76,9 @@ def levels_text(config: Any) -> str:
     if not world_source.is_fixed_map(config):
         return f"{len(levels)} levels x {config.protocol.episodes_per_level} episodes"
     counts = "/".join(str(world_source.world_source(config).episode_count(lv)) for lv in sorted(levels))
-    return f"{len(levels)} bucket ranges x {counts} scenarios of {world_source.describe(config)['scenarios']}"
+    described = world_source.describe(config)
+    what = described["scenarios"] or f"pairs drawn on {described['map']}"
+    return f"{len(levels)} bucket ranges x {counts} scenarios of {what}"
 
 
 def estimate_seconds(units: Sequence[Any], config: Any, workers: int) -> float:

@@ -126,6 +126,7 @@ HOOKS: dict[str, Any] = {
     "world_sources": None,        # ("generated", ...) the [world] sources it runs on (None: any source)
     "deterministic": True,        # the same seed gives the same output; False: it depends on wall-clock time
                                   # or threads (OMPL's anytime planners); prism_plan.testing then tolerates it
+    "world_sources_note": None,   # why only those sources (the refusal elsewhere quotes it)
     # world models
     "stochastic": False,          # redraw on a backtrack (the paper's resampling)
     "overlay_source": "memory",   # "observation": only the current view is evidence

@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from prism_plan.episodes import outcomes
+from prism_plan.errors import UserError
 from prism_plan.runs import worlds as world_source
 from prism_plan.metrics.summary import METRICS, format_mean_sd
 from prism_plan.reporting import paper_values as paper
@@ -93,11 +94,21 @@ def table1_primary(run: RunData) -> list[str]:
     return [c for c in run.ids if c in paper.TABLE1] or list(run.ids)
 
 
+def source_labels(config: Any) -> dict[float, str]:
+    """What the levels of another source than the paper's generator stand for ("rooms per side 2"); {} otherwise."""
+    if config.world.source == "generated":
+        return {}
+    try:
+        return world_source.world_source(config).level_labels() or {}
+    except UserError:  # a report of a run whose source is no longer installed
+        return {}
+
+
 def table1(run: RunData, conditions: list[str] | None = None) -> list[dict[str, Any]]:
     """Per-level outcomes: one group per randomness level, one row per condition (Table 1)."""
     groups = []
     paper_world = world_source.compares_to_paper(run.config)
-    labels = world_source.level_labels(run.config) or {}  # a MovingAI run's levels are bucket ranges
+    labels = world_source.level_labels(run.config) or source_labels(run.config)  # bucket ranges, a family's values
     for level in run.levels:
         rows = []
         for cond in run.ids if conditions is None else conditions:
@@ -181,6 +192,7 @@ def table2(run: RunData) -> dict[str, Any] | None:
     if not data:
         return None
     units = _percent_file(data)
+    paper_world = world_source.compares_to_paper(run.config)  # other worlds: no paper rows or values
 
     def pct(k: str, v: Any) -> float | None:
         return _as_percent(k, v, units) if k in paper.TABLE2_METRICS else (
@@ -195,7 +207,7 @@ def table2(run: RunData) -> dict[str, Any] | None:
         mean_row = []
         for k in T2_KEYS:
             mv, sv = pct(k, mean.get(k)), pct(k, sd.get(k))
-            published = paper.TABLE2_MEAN.get(k) if name == "gan" else None
+            published = paper.TABLE2_MEAN.get(k) if name == "gan" and paper_world else None
             mean_row.append(cell({"mean": mv, "sd": sv if len(m.get("estimates") or {}) > 1 else None}
                                  if mv is not None else None, published, _T2_DIGITS.get(k, 2)))
         groups.append({"name": name, "oracle": bool(m.get("oracle")),
@@ -207,7 +219,7 @@ def table2(run: RunData) -> dict[str, Any] | None:
                  if isinstance(m, dict)]
     published = [{"name": f"GAN Checkpoint {i + 1}", "cells": [
         fmt(m.get(k), None, _T2_DIGITS.get(k, 2)) for k in T2_KEYS]}
-        for i, m in enumerate(paper.TABLE2_CHECKPOINTS.values())]
+        for i, m in enumerate(paper.TABLE2_CHECKPOINTS.values())] if paper_world else []
     cfg = data.get("config") if isinstance(data.get("config"), dict) else {}
     info = ", ".join(f"{k} {cfg[k]}" for k in ("worlds", "snapshots", "budgets", "samples") if k in cfg)
     gaps = [_gap_text(name, g) for name, g in (data.get("gaps") or {}).items() if isinstance(g, dict)]

@@ -55,10 +55,12 @@ from prism_plan.core.memory import overlay_belief
 from prism_plan.testing.model_checks import check_policy, check_world_model
 from prism_plan.episodes.navigation import _per_episode as per_episode
 from prism_plan.testing.no_peeking import check_no_peeking
+from prism_plan.testing.sources import check_world_source
 from prism_plan.core.paths import InvalidPathError, Path, validate_path
 from prism_plan.core.tiles import GOAL, NUM_CHANNELS, WALL
 
-__all__ = ["RULES", "ContractError", "check_no_peeking", "check_planner", "check_policy", "check_world_model"]
+__all__ = ["RULES", "ContractError", "check_no_peeking", "check_planner", "check_policy", "check_world_model",
+           "check_world_source"]
 
 
 def _cells(answer: Any) -> list | None:
