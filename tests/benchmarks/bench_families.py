@@ -47,13 +47,17 @@ class GivenGoalWorld(World):
 
 
 def config_for(unet_dir: str | None):
-    text = "[navigation]\nmax_steps = 0\nplanner_time_limit_s = 60.0\n"
+    # an explicit cap: max_steps = 0 (auto) is resolved by load_config against world.size (10: 100 steps)
+    text = f"[navigation]\nmax_steps = {SIZE * SIZE}\nplanner_time_limit_s = 60.0\n"
     if unet_dir:
         text += f'[unet]\ncheckpoint_dir = "{Path(unet_dir).resolve()}"\n'
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "bench.toml"
         path.write_text(text)
-        return load_config("paper", path)
+        config = load_config("paper", path)
+    if config.navigation.max_steps != SIZE * SIZE:
+        raise RuntimeError(f"step cap {config.navigation.max_steps}, expected {SIZE * SIZE}")
+    return config
 
 
 def play(family: str, episodes: int, conditions, config) -> dict[str, list[tuple[bool, int, int]]]:
