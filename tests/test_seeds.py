@@ -90,3 +90,11 @@ def test_parse_seeds_refuses_with_the_option_named(text, says) -> None:
     with pytest.raises(UserError, match=says) as err:
         parse_seeds(text, "--checkpoints")
     assert str(err.value).startswith(f"--checkpoints {text!r}")
+
+
+def test_every_stream_tag_is_distinct() -> None:
+    """Each purpose (worlds, agents, evaluation, each trainer) draws from its own stream."""
+    from prism_plan.core import seeds
+
+    tags = [seeds.WORLD, seeds.AGENT, seeds.WORLDMODEL_EVAL, seeds.GAN_TRAIN, seeds.UNET_TRAIN, seeds.DQN_TRAIN]
+    assert len(set(tags)) == len(tags)

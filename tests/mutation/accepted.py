@@ -29,6 +29,10 @@ ACCEPTED: dict[tuple[str, str, int, str], str] = {
         "equivalent: the first word of generate_state(2) is generate_state(1)'s only word",
     ("prism_plan.core.seeds", "return int(seq.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))", 54, "0 -> -1"):
         "equivalent: with one word generated, [-1] is [0]",
+    ("prism_plan.core.seeds", "part = part.strip()", 8, "removed assign statement"):
+        "equivalent: int() strips the spaces itself, and an all-space part is empty after int() fails the same way",
+    ("prism_plan.core.seeds", 'lo, hi = (int(x) for x in part.split("-", 1))', 58, "1 -> 2"):
+        "equivalent: '1-2-3' fails either way (int('2-3') or three values for two names), with the same message",
     ("prism_plan.metrics.summary", 'steps = max(sum(r["steps"] for r in rows), 1)', 47, "1 -> 2"):
         "equivalent: the guard matters only when no episode took a step, and then no fallback step exists",
     ("worldmodels.centre_prior", 'name = "centre-prior"', 4, "removed assign statement"):
