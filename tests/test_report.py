@@ -449,8 +449,8 @@ def test_table_2_groups_every_world_model_and_says_how_far_each_is_from_the_ceil
     write_report(out)
     html, page = _page(out)
     table = html[html.index('id="table2-table"'):html.index("</table>", html.index('id="table2-table"'))]
-    assert "posterior (oracle: knows the generator; the ceiling)" in table
+    assert "posterior (oracle: knows the generator; a Monte Carlo estimate of its posterior)" in table
     assert "ours: unet-2" in table and "68.15 ± 0.07" in table and "CE per unknown cell" in table
     assert "0.734" in table and "8.770" in table
-    assert "unet: cross-entropy +0.9 % of the ceiling" in html and "unknown-cell accuracy -0.45 points" in html
+    assert "unet: cross-entropy +0.9 % of the oracle" in html and "unknown-cell accuracy -0.45 points" in html
     assert "reliability" in page.ids and "figures/fig-reliability.png" in page.images

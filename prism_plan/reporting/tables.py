@@ -163,7 +163,7 @@ def _gap_text(name: str, gap: dict[str, float]) -> str:
     parts = []
     for key, what in (("cross_entropy_pct", "cross-entropy"), ("brier_pct", "Brier")):
         if key in gap:
-            parts.append(f"{what} {gap[key]:+.1f} % of the ceiling's")
+            parts.append(f"{what} {gap[key]:+.1f} % of the oracle's")
     for key, what in (("unknown_cell_accuracy_points", "unknown-cell accuracy"), ("goal_top1_points", "goal top-1")):
         if key in gap:
             parts.append(f"{what} {gap[key]:+.2f} points")
@@ -199,7 +199,7 @@ def table2(run: RunData) -> dict[str, Any] | None:
             mean_row.append(cell({"mean": mv, "sd": sv if len(m.get("estimates") or {}) > 1 else None}
                                  if mv is not None else None, published, _T2_DIGITS.get(k, 2)))
         groups.append({"name": name, "oracle": bool(m.get("oracle")),
-                       "label": f"{name} (oracle: knows the generator; the ceiling)" if m.get("oracle") else name,
+                       "label": f"{name} (oracle: knows the generator; a Monte Carlo estimate of its posterior)" if m.get("oracle") else name,
                        "rows": [{"name": k, "cells": values(v)} for k, v in (m.get("estimates") or {}).items()
                                 if isinstance(v, dict)],
                        "mean": mean_row})
