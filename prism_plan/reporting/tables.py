@@ -174,8 +174,8 @@ def table2(run: RunData) -> dict[str, Any] | None:
     """The direct world-model evaluation (Table 2) when worldmodel-eval.json is present.
 
     One group of rows per evaluated world model (its estimates, then mean ± SD; an oracle is
-    labelled as the ceiling), the trivial guesses, the paper's rows, and how far each learned
-    model is from the ceiling.
+    labelled as the oracle), the trivial guesses, the paper's rows, and how far each learned
+    model is from the oracle.
     """
     data = run.worldmodel_eval
     if not data:
