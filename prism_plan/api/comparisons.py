@@ -182,9 +182,10 @@ def compare(out: str | os.PathLike | None, *, profile: str = "paper", world_mode
         for estimate in range(cfg.protocol.estimates):
             wm, decision = condition_parts(condition, cfg, estimate)
             records.append({"world_model": hook(wm, "provenance") or {}, "decision": hook(decision, "provenance") or {}})
-    from prism_plan.runs import checkpoint_fit
+    from prism_plan.runs import checkpoint_fit, checkpoint_worlds
 
     checkpoint_fit.check(records, cfg, strict=strict, warn=say)
+    checkpoint_worlds.check(records, cfg)  # never on the seeds or maps a checkpoint was trained on
 
     command = _reproduce(world_models, planners, policies, dqn, out, seed, profile, _config_file(config, out), engine)
     _run(out, cfg, conditions, workers, ray_address, rerun_stale, progress, note,

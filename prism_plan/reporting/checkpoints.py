@@ -239,7 +239,8 @@ def curves(run: RunData, out_dir: Path) -> list[dict[str, Any]]:
         names = list(dict.fromkeys(n for s in per_seed.values() for n in s))
         names = sorted(names, key=lambda n: PRIORITY.index(n) if n in PRIORITY else len(PRIORITY))[:MAX_PANELS]
         entry = {"name": fam["name"], "file": None, "series": names, "family": fam,
-                 "fact_seeds": sorted(seed_facts), "fact_rows": fact_rows(seed_facts)}
+                 "fact_seeds": sorted(seed_facts), "fact_rows": fact_rows(seed_facts),
+                 "distributions": distributions(fam["sidecars"], run.config)}
         if names:
             cols = min(len(names), PANELS_PER_ROW)
             rows = (len(names) + cols - 1) // cols
@@ -276,6 +277,23 @@ def curves(run: RunData, out_dir: Path) -> list[dict[str, Any]]:
             entry["file"] = save(fig, out_dir, f"training-{i + 1:02d}.png", tight=False)
         out.append(entry)
     return out
+
+
+def distributions(sidecars: list[tuple[int, Path]], config: Any) -> list[dict[str, Any]]:
+    """Train against test distribution of a checkpoint family: one row per distinct training line."""
+    from prism_plan.runs.checkpoint_worlds import in_distribution, tested_on, trained_on
+
+    rows: dict[str, dict[str, Any]] = {}
+    for k, path in sidecars:
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError):
+            continue
+        line = trained_on(data)
+        row = rows.setdefault(line, {"train": line, "test": tested_on(config), "seeds": [],
+                                     "in_distribution": in_distribution(data, config)})
+        row["seeds"].append(k)
+    return list(rows.values())
 
 
 def _on_disk(part: dict[str, Any]) -> str:

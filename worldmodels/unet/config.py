@@ -40,7 +40,10 @@ class UNetConfig:
     checkpoint_every: int = 250
     """Steps between resumable training-state saves."""
     checkpoint_dir: str = ""
-    """Directory of seed-<k>.safetensors checkpoints; empty = the shipped ones."""
+    """Directory of seed-<k>.safetensors checkpoints; empty = the ``checkpoints`` selection."""
+    checkpoints: str = ""
+    """Which shipped checkpoints: paper, general, a family name, or a folder; empty = follow the world source
+    (in-family where shipped, else general where shipped, else paper; see worldmodels.unet.selection)."""
 
     RANGES: ClassVar[dict[str, tuple[float | None, float | None]]] = {
         "width": (1, 512), "depth": (0, 6), "steps": (1, None), "batch_size": (1, None),

@@ -32,7 +32,7 @@ from prism_plan.files import checkpoint_provenance
 from prism_plan.contracts.interfaces import MapHypothesis, PluginContext, View
 from prism_plan.core.tiles import EMPTY, GOAL, UNKNOWN
 from worldmodels.unet.belief import TILE_CLASSES, class_probs
-from worldmodels.unet.checkpoints import SHIPPED_DIR, checkpoint_path, load_checkpoint
+from worldmodels.unet.checkpoints import checkpoint_path, load_checkpoint
 from worldmodels.unet.config import UNetConfig, unet_config
 from worldmodels.unet.network import UNet
 
@@ -90,9 +90,10 @@ class UNetWorldModel:
 
     @classmethod
     def from_context(cls, ctx: PluginContext) -> UNetWorldModel:
-        """Checkpoint ``estimate + 1`` from unet.checkpoint_dir (empty: the shipped checkpoints)."""
-        directory = unet_config(ctx.config).checkpoint_dir or SHIPPED_DIR
-        return cls.load(checkpoint_path(directory, ctx.estimate + 1), ctx.config)
+        """Checkpoint ``estimate + 1`` of the ``[unet] checkpoints`` selection (:mod:`worldmodels.unet.selection`)."""
+        from worldmodels.unet.selection import checkpoint_folder
+
+        return cls.load(checkpoint_path(checkpoint_folder(ctx.config), ctx.estimate + 1), ctx.config)
 
     @torch.no_grad()
     def probabilities(self, memory: np.ndarray, observation: np.ndarray,
