@@ -117,6 +117,7 @@ def transfer(out: str | os.PathLike, *, checkpoints: Sequence[str] | None = None
              families: Sequence[str] | None = None, maps: Sequence[str | os.PathLike] = (), size: int = 32,
              profile: str = "quick", rule: str | None = None, config: dict[str, Any] | None = None,
              seed: int | None = None, workers: int | None = None, goal_known: bool = True,
+             baseline_models: Sequence[str] = BASELINE_MODELS, baseline_rules: Sequence[str] = BASELINE_RULES,
              progress: bool = True) -> Transfer:
     """Run (or resume) every cell of the table into ``out`` and write its JSON, heat map and page.
 
@@ -125,7 +126,8 @@ def transfer(out: str | os.PathLike, *, checkpoints: Sequence[str] | None = None
     folders of them (each with its .scen); ``rule`` fixes the learned decision rule
     (None: the best of :data:`RULES` per cell); ``config`` is a dict of overrides by
     section applied to every cell; ``goal_known`` gives the agent the goal cell on
-    family worlds (as the family checkpoints were trained and MovingAI queries state it).
+    family worlds (as the family checkpoints were trained and MovingAI queries state it);
+    ``baseline_models`` x ``baseline_rules`` are the no-learning conditions the best is chosen from.
     """
     from prism_plan.api.comparisons import compare
     from prism_plan.core.families import FAMILIES
@@ -148,12 +150,13 @@ def transfer(out: str | os.PathLike, *, checkpoints: Sequence[str] | None = None
     base_config = config or {}
     jobs = [(t, None) for t in tests] + [(t, s) for s in selections for t in tests]
     started, cells = time.time(), []
+    took: dict[bool, list[float]] = {False: [], True: []}  # seconds per baseline / learned cell
     for i, (test, selection) in enumerate(jobs):
         what = f"{test.name} x {'no-learning baseline' if selection is None else _label(selection)}"
         if progress:
-            done = time.time() - started
-            eta = "" if i == 0 else f", ETA {done / i * (len(jobs) - i) / 60:.1f} min"
-            say(f"transfer [{i + 1}/{len(jobs)}] {what} (elapsed {done / 60:.1f} min{eta})")
+            say(f"transfer [{i + 1}/{len(jobs)}] {what} (elapsed {(time.time() - started) / 60:.1f} min"
+                f"{_eta(took, jobs[i:])})")
+        cell_started = time.time()
         overrides = _merge(base_config, {"world": test.world, **({"unet": {"checkpoints": selection}}
                                                                  if selection is not None else {})})
         if test.world["source"] == "movingai" or size != 10:  # a cap per scenario, or one step per cell
@@ -161,12 +164,13 @@ def transfer(out: str | os.PathLike, *, checkpoints: Sequence[str] | None = None
         folder = out / test.name / ("baseline" if selection is None else _label(selection))
         compare(folder, profile=profile, config=overrides, seed=seed, workers=workers, dqn=False, report=False,
                 progress=False,
-                world_models=list(BASELINE_MODELS) if selection is None else ["unet"],
-                planners=list(BASELINE_RULES) if selection is None else rules)
+                world_models=list(baseline_models) if selection is None else ["unet"],
+                planners=list(baseline_rules) if selection is None else rules)
+        took[selection is not None].append(time.time() - cell_started)
         if selection is not None:
             cells.append(cell(out / test.name / "baseline", folder, test.name, _label(selection)))
     meta = {"profile": profile, "size": size, "goal_known": goal_known, "rules": rules,
-            "baseline_conditions": [f"{m}+{r}" for m in BASELINE_MODELS for r in BASELINE_RULES],
+            "baseline_conditions": [f"{m}+{r}" for m in baseline_models for r in baseline_rules],
             "selections": [_label(s) for s in selections], "tests": [t.name for t in tests],
             "wall_time_s": round(time.time() - started, 1)}
     table = Transfer(out, cells, meta)
@@ -176,6 +180,18 @@ def transfer(out: str | os.PathLike, *, checkpoints: Sequence[str] | None = None
     if progress:
         say(f"transfer: {len(cells)} cells in {(time.time() - started) / 60:.1f} min -> {out / TRANSFER_HTML}")
     return table
+
+
+def _eta(took: dict[bool, list[float]], remaining: Sequence[tuple[Any, Any]]) -> str:
+    """", ETA x min" from the mean time of finished cells of each kind (learned cells cost more)."""
+    seen = [t for ts in took.values() for t in ts]
+    if not seen:
+        return ""
+    mean = {k: sum(ts) / len(ts) if ts else None for k, ts in took.items()}
+    left = sum(mean[s is not None] or sum(seen) / len(seen) for _, s in remaining)
+    if mean[True] is None and any(s is not None for _, s in remaining):
+        return f", ETA at least {left / 60:.1f} min: learned cells, slower, not yet timed"
+    return f", ETA {left / 60:.1f} min"
 
 
 def _read(folder: Path) -> tuple[list[dict[str, Any]], dict[str, Any], Any]:
