@@ -49,7 +49,7 @@ def test_the_table_equals_what_the_cells_stores_give(table):
             by[r["condition"]][(r["estimate"], r["randomness"], r["episode"])] = r
         assert set(by) == {"memory+astar", "memory+astar-risk", "unet+astar-risk"}
         means = {k: np.mean([r["steps_all"] for r in v.values()]) for k, v in by.items()}
-        best = min(["memory+astar", "memory+astar-risk"], key=lambda k: (means[k], k))
+        best = min(["memory+astar", "memory+astar-risk"], key=lambda k: means[k])  # ties: the first listed
         assert c["baseline"] == best and c["learned"] == "unet+astar-risk"
         learned, base = by["unet+astar-risk"], by[best]
         assert set(learned) == set(base) and c["pairs"] == len(base) == 2 * 5 * 2  # estimates x levels x episodes
@@ -178,3 +178,21 @@ def test_the_report_names_train_and_test_distributions(tmp_path):
     assert len(rows) == 1 and rows[0]["seeds"] == [1, 2] and not rows[0]["in_distribution"]
     assert rows[0]["train"].startswith("the paper's generator 10x10") and rows[0]["test"].startswith("rooms 16x16")
     assert distributions([(1, SHIPPED_DIR / "seed-1.json")], _config())[0]["in_distribution"]
+
+
+def test_maps_become_movingai_columns(tmp_path):
+    from prism_plan.api.transfer import _tests
+    from prism_plan.errors import UserError
+
+    folder = tmp_path / "maps"
+    folder.mkdir()
+    for name in ("a", "b"):
+        (folder / f"{name}.map").write_text("type octile\nheight 1\nwidth 2\nmap\n..\n")
+        (folder / f"{name}.map.scen").write_text("version 1\n")
+    tests = _tests(["rooms"], [folder], 16, True)
+    assert [t.name for t in tests] == ["rooms", "map:a", "map:b"]
+    assert tests[1].world == {"source": "movingai", "map": str((folder / "a.map").resolve()),
+                              "scenarios": str((folder / "a.map.scen").resolve())}
+    (folder / "b.map.scen").unlink()
+    with pytest.raises(UserError, match="b.map has no scenario file"):
+        _tests([], [folder], 16, True)

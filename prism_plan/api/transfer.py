@@ -168,7 +168,8 @@ def transfer(out: str | os.PathLike, *, checkpoints: Sequence[str] | None = None
                 planners=list(baseline_rules) if selection is None else rules)
         took[selection is not None].append(time.time() - cell_started)
         if selection is not None:
-            cells.append(cell(out / test.name / "baseline", folder, test.name, _label(selection)))
+            order = [f"{m}+{r}" for m in baseline_models for r in baseline_rules] + [f"unet+{r}" for r in rules]
+            cells.append(cell(out / test.name / "baseline", folder, test.name, _label(selection), order))
     meta = {"profile": profile, "size": size, "goal_known": goal_known, "rules": rules,
             "baseline_conditions": [f"{m}+{r}" for m in baseline_models for r in baseline_rules],
             "selections": [_label(s) for s in selections], "tests": [t.name for t in tests],
@@ -210,8 +211,12 @@ def _mean(rows: list[dict[str, Any]], key: str) -> float:
     return sum(values) / len(values)
 
 
-def cell(baseline_dir: Path, learned_dir: Path, test: str, selection: str) -> dict[str, Any]:
-    """One cell from the two folders' stores: best learned against best no-learning, paired."""
+def cell(baseline_dir: Path, learned_dir: Path, test: str, selection: str,
+         order: Sequence[str] = ()) -> dict[str, Any]:
+    """One cell from the two folders' stores: best learned against best no-learning, paired.
+
+    ``order`` lists the conditions in the order that breaks ties of mean steps (then by name).
+    """
     from prism_plan.metrics.paired import paired_differences
     from prism_plan.runs.checkpoint_worlds import in_distribution, trained_on
 
@@ -222,8 +227,11 @@ def cell(baseline_dir: Path, learned_dir: Path, test: str, selection: str) -> di
         by.setdefault(r["condition"], []).append(r)
     base_names = sorted({r["condition"] for r in base_rows})
     learned_names = sorted({r["condition"] for r in learned_rows})
-    best_base = min(base_names, key=lambda c: (_mean(by[c], "steps_all"), c))
-    best_learned = min(learned_names, key=lambda c: (_mean(by[c], "steps_all"), c))
+    # Ties (common: with the goal given, the no-learning conditions often play identical episodes) go to
+    # the first in the stated order, so memory+astar, the paper's control, wins them.
+    rank = {c: i for i, c in enumerate(order)}
+    best_base = min(base_names, key=lambda c: (_mean(by[c], "steps_all"), rank.get(c, len(rank)), c))
+    best_learned = min(learned_names, key=lambda c: (_mean(by[c], "steps_all"), rank.get(c, len(rank)), c))
     diff = paired_differences(base_rows + learned_rows, best_base, [best_learned])[best_learned]["overall"]
     steps = diff["steps_all"]
     base_mean, learned_mean = _mean(by[best_base], "steps_all"), _mean(by[best_learned], "steps_all")
