@@ -30,14 +30,16 @@ def heat_map(table: Any, path: Path) -> Path:
     fig = Figure(figsize=(max(6.5, 2.0 + 2.1 * len(cols)), 1.6 + 1.0 * len(rows)), dpi=110)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1)
-    span = max(5.0, float(np.nanmax(np.abs(values))) if np.isfinite(values).any() else 5.0)
+    # Colour saturates at +-30 %, so a 5 % effect still shows beside a 170 % loss (the numbers are exact).
+    span = min(30.0, max(5.0, float(np.nanmax(np.abs(values))) if np.isfinite(values).any() else 5.0))
     image = ax.imshow(values, cmap="RdYlGn_r", vmin=-span, vmax=span, aspect="auto")
     for c in table.cells:
         i, j = rows.index(c["selection"]), cols.index(c["test"])
         lo, hi = c["relative_ci95"]
         interval = "" if lo is None else f"[{100 * lo:+.1f}, {100 * hi:+.1f}]"
         ax.text(j, i, f"{_pct(c['relative'])}\n{interval}\nsuccess {c['learned_success']:.0f} / "
-                f"{c['baseline_success']:.0f} %", ha="center", va="center", fontsize=8)
+                f"{c['baseline_success']:.0f} %", ha="center", va="center", fontsize=8,
+                color="white" if abs(100 * c["relative"]) > 0.7 * span else "black")
         if c["in_distribution"]:
             ax.add_patch(_outline(j, i))
     ax.set_xticks(range(len(cols)), cols, fontsize=9)

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import click
 
-from prism_plan.runs.config import PROFILE_NAMES
 from prism_plan.errors import user_errors
+from prism_plan.runs.config import PROFILE_NAMES
 
 
 def _names(text: str | None) -> list[str] | None:
