@@ -40,7 +40,7 @@ def imported_by(*args: str) -> list[str]:
 
 
 @pytest.mark.parametrize("args", [("list",), ("--help",), ("compare", "--help"), ("train", "--help"),
-                                  ("eval-worldmodel", "--help"), ("bench", "--help"), ("scaling", "--help"),
+                                  ("eval-worldmodel", "--help"), ("bench", "--help"), ("scaling", "--help"), ("transfer", "--help"),
                                   ("report", "--help"), ("list", "--help")], ids=" ".join)
 def test_listing_and_help_import_no_plugin(args):
     assert imported_by(*args) == []
