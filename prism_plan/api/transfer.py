@@ -125,7 +125,7 @@ def _merge(base: dict[str, Any], extra: dict[str, Any]) -> dict[str, Any]:
 
 def transfer(out: str | os.PathLike, *, checkpoints: Sequence[str] | None = None,
              families: Sequence[str] | None = None, maps: Sequence[str | os.PathLike] = (), size: int = 32,
-             profile: str = "quick", rule: str | None = None, config: dict[str, Any] | None = None,
+             profile: str = "paper", rule: str | None = None, config: dict[str, Any] | None = None,
              seed: int | None = None, workers: int | None = None, goal_known: bool = True,
              baseline_models: Sequence[str] = BASELINE_MODELS, baseline_rules: Sequence[str] = BASELINE_RULES,
              progress: bool = True) -> Transfer:

@@ -10,7 +10,7 @@ from pathlib import Path
 import click
 
 from prism_plan.errors import user_errors
-from prism_plan.runs.config import PROFILE_NAMES
+from prism_plan.cli.options import profile_option
 
 
 def _names(text: str | None) -> list[str] | None:
@@ -38,8 +38,7 @@ def _names(text: str | None) -> list[str] | None:
               show_default=True, help="Table folder: one compare run folder per cell; the same folder resumes.")
 @click.option("--workers", type=click.IntRange(min=1), default=None, help="Worker processes per cell.")
 @click.option("--seed", type=click.IntRange(min=0), default=None, help="Protocol seed (default 0).")
-@click.option("--profile", type=click.Choice(PROFILE_NAMES), default="quick", show_default=True,
-              help="quick = minutes a cell; smoke = seconds; paper = the paper's budgets.")
+@profile_option("paper = the paper's budgets (hours for a whole table); quick = minutes a cell; smoke = seconds.")
 @click.option("--config", "config_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="TOML file of overrides applied to every cell.")
 @user_errors
