@@ -1,16 +1,5 @@
-"""``prism-plan eval-worldmodel``: Table 2 for any registered world models, to JSON.
-
-Every listed world model is built once per estimate (``--seeds``; a model
-with no checkpoint ``provenance`` that is not ``stochastic`` -- e.g. the
-posterior oracle, the centre prior -- once; its Monte Carlo noise, if any, is
-not an estimate-to-estimate SD) and scored on the same
-snapshots by :mod:`prism_plan.metrics.wm_eval`.  worldmodel-eval.json holds
-``models`` (per model: the estimates, mean, SD, whether it is an oracle),
-``reliability`` (P(wall) bins per model, pooled over estimates), ``gaps`` (each
-learned model against the oracle), the trivial-guess ``baselines``, the
-paper's values and the configuration; when ``gan`` is listed its rows are also
-under the original top-level ``checkpoints``/``mean``/``sd`` keys.
-"""
+"""``prism-plan eval-worldmodel``: Table 2 for any registered world models, to JSON (the work is
+:func:`prism_plan.api.evaluation.evaluate_world_models`; this parses its options)."""
 
 from __future__ import annotations
 
