@@ -70,7 +70,8 @@ class FirstCallSleeps(AStarPlanner):
 def test_a_planner_that_never_returns_does_not_hang_the_report(tmp_path):
     site = make_plugin_dist(tmp_path / "site", "sleepy-planners", "sleepy_planners", SLEEPER_CODE,
                             {"prism_plan.planners": {"sleeps": "sleepy_planners:FirstCallSleeps"}})
-    (tmp_path / "c.toml").write_text("[navigation]\nplanner_time_limit_s = 0.5\n[protocol]\n"
+    # 0.05 CPU s: the wall-clock hang guard (20x) stops each first call after 1 s.
+    (tmp_path / "c.toml").write_text("[navigation]\nplanner_time_limit_s = 0.05\n[protocol]\n"
                                      "randomness_levels = [0.0, 1.0]\nestimates = 1\nepisodes_per_level = 2\n")
     out = tmp_path / "run"
     res = prism(["compare", "--profile", "smoke", "--no-dqn", "--world-models", "memory", "--planners", "sleeps",

@@ -65,7 +65,7 @@ class TrapThenHang(AStarPlanner):
         if getattr(self, "first", True):
             self.first = False
             box = _Box()
-            ref = weakref.ref(box, lambda _: time.sleep(1.0))
+            ref = weakref.ref(box, lambda _: time.sleep(3.0))
             del box
             time.sleep(3600)
         return super().plan(tiles, start, goal, costs)
@@ -75,7 +75,8 @@ class TrapThenHang(AStarPlanner):
 def test_compare_stops_a_hanging_planner_whose_first_alarm_was_lost(tmp_path):
     site = make_plugin_dist(tmp_path / "site", "hanging-planners", "hanging_planners", HANGING_CODE,
                             {"prism_plan.planners": {"trap-then-hang": "hanging_planners:TrapThenHang"}})
-    (tmp_path / "c.toml").write_text("[navigation]\nplanner_time_limit_s = 0.5\n[protocol]\n"
+    # 0.05 CPU s: the wall-clock hang guard (20x) fires at 1 s, inside the 3 s weakref callback.
+    (tmp_path / "c.toml").write_text("[navigation]\nplanner_time_limit_s = 0.05\n[protocol]\n"
                                      "randomness_levels = [0.0]\nestimates = 1\nepisodes_per_level = 2\n")
     out = tmp_path / "run"
     res = prism(["compare", "--profile", "smoke", "--no-dqn", "--world-models", "memory", "--planners",
